@@ -1,0 +1,157 @@
+//! The swap point between simulation and hardware, in the spirit of ros2_control's hardware
+//! interface.
+//!
+//! A [`ServoBackend`] has a lifecycle (configure, enable, disable, fault and reset), `read`s the
+//! six axis states and `write`s the six position setpoints (with their CSP feed-forward
+//! offsets) once per control period. The controller only ever sees [`AxisState`] and
+//! [`AxisCommand`]: it never knows whether a simulated plant or a real drive is behind them.
+//!
+//! One control cycle is `read` -> controller -> `write`; a simulated backend advances its plant
+//! by one period inside `write`, hardware exchanges process data at the period.
+
+mod lifecycle;
+
+pub use lifecycle::{Lifecycle, LifecycleMachine};
+
+use crate::kinematics::Pose;
+use crate::platform::AXES;
+pub use crate::servo::AxisCommand;
+
+/// The six axis commands of one cycle.
+pub type AxisCommands = [AxisCommand; AXES];
+
+/// Status flags of one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AxisFlags {
+    /// The slider is at or past a limit switch.
+    pub at_limit: bool,
+    /// The drive delivered its force (current) limit during the last period.
+    pub force_saturated: bool,
+    /// The drive's command input was at its range limit during the last period.
+    pub command_saturated: bool,
+    /// The drive reports a fault.
+    pub fault: bool,
+}
+
+/// The measured state of one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AxisState {
+    /// Slider position along its rail (m).
+    pub position_m: f64,
+    /// Slider velocity (m/s).
+    pub velocity_m_s: f64,
+    /// The force the actuator applied along +y_k during the last period (N), the "load".
+    pub force_n: f64,
+    /// Status flags.
+    pub flags: AxisFlags,
+}
+
+/// The six axis states of one cycle.
+pub type AxisStates = [AxisState; AXES];
+
+/// What a simulator knows beyond the axis states: ground truth for metrics and the recording.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlantTruth {
+    /// The simulated cockpit pose.
+    pub cockpit: Pose,
+    /// The largest separation of a loop-closing ball joint (m), where the plant has one.
+    pub max_closure_error_m: f64,
+    /// The smallest link-to-link or link-to-cockpit clearance (m), where the plant checks it.
+    pub min_clearance_m: Option<f64>,
+}
+
+/// Errors from a backend.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BackendError {
+    /// The call is not allowed in the current lifecycle state.
+    #[error("backend {backend}: cannot {action} while {state:?}")]
+    Lifecycle {
+        /// The backend's name.
+        backend: String,
+        /// What was attempted.
+        action: &'static str,
+        /// The state it was in.
+        state: Lifecycle,
+    },
+    /// A command was refused before it reached an actuator.
+    #[error("backend {backend}: refused the command for axis {axis}: {reason}")]
+    InvalidCommand {
+        /// The backend's name.
+        backend: String,
+        /// The axis (1-based).
+        axis: usize,
+        /// Why.
+        reason: String,
+    },
+    /// The plant or the drive faulted.
+    #[error("backend {backend}: fault: {reason}")]
+    Fault {
+        /// The backend's name.
+        backend: String,
+        /// What happened.
+        reason: String,
+    },
+}
+
+/// A six-axis servo backend: a simulated plant or real drives.
+pub trait ServoBackend {
+    /// A short name for messages and recordings (`model`, `rapier`, `ethercat`).
+    fn name(&self) -> &str;
+
+    /// The control period the backend exchanges data at (s).
+    fn period_s(&self) -> f64;
+
+    /// The lifecycle state.
+    fn lifecycle(&self) -> Lifecycle;
+
+    /// Unconfigured -> Inactive: allocate, connect, check the drives.
+    fn configure(&mut self) -> Result<(), BackendError>;
+
+    /// Inactive -> Active: power the axes; they hold their measured positions.
+    fn enable(&mut self) -> Result<(), BackendError>;
+
+    /// Active -> Inactive: stop and remove power.
+    fn disable(&mut self) -> Result<(), BackendError>;
+
+    /// Fault -> Inactive.
+    fn reset_fault(&mut self) -> Result<(), BackendError>;
+
+    /// The axis states at the current cycle (Inactive or Active).
+    fn read(&mut self) -> Result<AxisStates, BackendError>;
+
+    /// Sends the setpoints for the next period (Active only). A non-finite command or a
+    /// position outside the stroke is refused for every axis, and nothing is applied.
+    fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError>;
+
+    /// Ground truth, for simulators; hardware returns `None`.
+    fn truth(&self) -> Option<PlantTruth> {
+        None
+    }
+}
+
+/// Checks commands before they reach an actuator: every value finite and every position inside
+/// `[lower, upper]`. Shared by all backends so none can forget it.
+pub fn check_commands(
+    backend: &str,
+    commands: &AxisCommands,
+    strokes_m: &[[f64; 2]; AXES],
+) -> Result<(), BackendError> {
+    for (i, c) in commands.iter().enumerate() {
+        let bad = |reason: String| BackendError::InvalidCommand {
+            backend: backend.to_string(),
+            axis: i + 1,
+            reason,
+        };
+        if !(c.position_m.is_finite() && c.velocity_m_s.is_finite() && c.force_n.is_finite()) {
+            return Err(bad(format!("non-finite value {c:?}")));
+        }
+        let [lo, hi] = strokes_m[i];
+        if c.position_m < lo || c.position_m > hi {
+            return Err(bad(format!(
+                "position {:.6} m outside the stroke [{lo:.6}, {hi:.6}] m",
+                c.position_m
+            )));
+        }
+    }
+    Ok(())
+}

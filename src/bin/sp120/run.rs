@@ -1,0 +1,252 @@
+//! `sp120 run`: one closed-loop run of a scenario, headless.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use sp120::config::Config;
+use sp120::run::{run_closed_loop, CycleFrame, RunObserver, RunSummary};
+use sp120::scenario::{CamReport, Scenario};
+
+use crate::common::{write_atomic, ModelArgs};
+
+/// The scenario `sp120 run` uses when none is given.
+pub const DEFAULT_SCENARIO: &str = include_str!("../../../assets/scenarios/sinusoid.toml");
+/// Its name in messages.
+pub const DEFAULT_SCENARIO_NAME: &str = "assets/scenarios/sinusoid.toml (built in)";
+
+/// Arguments of `sp120 run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scenario: a TOML overlay on assets/sp120.toml (default: the built-in
+    /// assets/scenarios/sinusoid.toml).
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// switching, fixed, fixed:i (i = 1..6) or independent (default: the scenario's).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// The plant: model (default: the scenario's).
+    #[arg(long)]
+    pub plant: Option<String>,
+    /// Run length in seconds (default: the scenario's).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Control rate in Hz (default: the scenario's, 100 Hz).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Also write the summary as JSON to this file.
+    #[arg(long, value_name = "PATH.json")]
+    pub summary: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// A run's summary with the scenario facts around it.
+#[derive(Debug, Serialize)]
+pub struct RunReport {
+    /// The scenario name.
+    pub scenario: String,
+    /// The cam method.
+    pub cam: CamReport,
+    /// The metrics.
+    #[serde(flatten)]
+    pub summary: RunSummary,
+}
+
+/// Loads the config for a run: shipped defaults, `--config`, the scenario, then the options.
+pub fn load_config(
+    model: &ModelArgs,
+    scenario: Option<&Path>,
+    overrides: &[(&str, toml::Value)],
+) -> anyhow::Result<Config> {
+    let mut texts: Vec<(String, String)> = Vec::new();
+    if let Some(c) = &model.config {
+        texts.push((c.display().to_string(), read(c)?));
+    }
+    match scenario {
+        Some(s) => texts.push((s.display().to_string(), read(s)?)),
+        None => texts.push((DEFAULT_SCENARIO_NAME.into(), DEFAULT_SCENARIO.into())),
+    }
+    let mut cli = toml::Table::new();
+    for (key, value) in overrides {
+        insert_dotted(&mut cli, key, value.clone());
+    }
+    if !cli.is_empty() {
+        texts.push(("the command line".into(), toml::to_string(&cli)?));
+    }
+    let named: Vec<(&str, &str)> = texts
+        .iter()
+        .map(|(n, t)| (n.as_str(), t.as_str()))
+        .collect();
+    Ok(Config::from_overlay_texts(&named)?)
+}
+
+fn read(path: &Path) -> anyhow::Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+fn insert_dotted(table: &mut toml::Table, key: &str, value: toml::Value) {
+    match key.split_once('.') {
+        Some((head, rest)) => {
+            let sub = table
+                .entry(head.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let toml::Value::Table(t) = sub {
+                insert_dotted(t, rest, value);
+            }
+        }
+        None => {
+            table.insert(key.to_string(), value);
+        }
+    }
+}
+
+/// The options of `run` as config keys.
+pub fn overrides(args: &RunArgs) -> anyhow::Result<Vec<(&'static str, toml::Value)>> {
+    use toml::Value::{Float, String as Text};
+    let mut o = Vec::new();
+    if let Some(c) = &args.controller {
+        o.push(("controller.kind", Text(c.clone())));
+    }
+    if let Some(p) = &args.plant {
+        o.push(("plant.kind", Text(p.clone())));
+    }
+    if let Some(d) = args.duration {
+        anyhow::ensure!(
+            d.is_finite() && d > 0.0,
+            "--duration must be a positive number of seconds"
+        );
+        o.push(("run.duration_s", Float(d)));
+    }
+    if let Some(r) = args.rate {
+        anyhow::ensure!(
+            r.is_finite() && r > 0.0,
+            "--rate must be a positive number of Hz"
+        );
+        o.push(("run.control_period_s", Float(1.0 / r)));
+    }
+    Ok(o)
+}
+
+/// A progress bar on a terminal, nothing otherwise.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+}
+
+impl Progress {
+    /// A bar over `cycles` cycles, shown only when stderr is a terminal.
+    pub fn new(cycles: usize, label: &str) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new(cycles as u64);
+            if let Ok(style) =
+                ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} cycles ({eta})")
+            {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            bar.set_prefix(label.to_string());
+            bar
+        });
+        Self { bar }
+    }
+
+    /// Finishes and clears the bar.
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl RunObserver for Progress {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String> {
+        if let Some(b) = &self.bar {
+            if frame.cycle % 64 == 0 {
+                b.set_position(frame.cycle as u64);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Runs one controller on a built scenario.
+pub fn run_scenario(
+    scenario: &Scenario,
+    controller: sp120::controller::ControllerKind,
+    observer: &mut dyn RunObserver,
+) -> anyhow::Result<RunReport> {
+    let mut ctrl = scenario.controller(controller)?;
+    let mut backend = scenario.backend()?;
+    let out = run_closed_loop(
+        &scenario.platform,
+        &scenario.config.kinematics,
+        &scenario.plan,
+        backend.as_mut(),
+        ctrl.as_mut(),
+        observer,
+    )?;
+    Ok(RunReport {
+        scenario: scenario.config.run.name.clone(),
+        cam: scenario.cam_report(),
+        summary: out.summary,
+    })
+}
+
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    let config = load_config(&args.model, args.scenario.as_deref(), &overrides(args)?)?;
+    let platform = args.model.platform(&config)?;
+    let scenario = Scenario::build(config, platform)?;
+    let mut progress = Progress::new(scenario.plan.len() - 1, &scenario.controller.label());
+    let report = run_scenario(&scenario, scenario.controller, &mut progress);
+    progress.finish();
+    let report = report?;
+    print_summary(&report);
+    if let Some(path) = &args.summary {
+        write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Prints a run's summary as a readable table.
+pub fn print_summary(r: &RunReport) {
+    let s = &r.summary;
+    println!(
+        "scenario {} | controller {} | plant {} | {} cycles at {} Hz | cam {:?} (content {:.2} Hz, threshold {:.2} Hz)",
+        r.scenario,
+        s.controller,
+        s.backend,
+        s.cycles,
+        (1.0 / s.control_period_s).round(),
+        r.cam.method,
+        r.cam.content_hz,
+        r.cam.threshold_hz
+    );
+    println!("                      roll          pitch         yaw");
+    let a = &s.rms_attitude_error_rad;
+    let m = &s.max_attitude_error_rad;
+    println!(
+        "RMS error (rad)  {:>12.4e}  {:>12.4e}  {:>12.4e}",
+        a.roll, a.pitch, a.yaw
+    );
+    println!(
+        "max error (rad)  {:>12.4e}  {:>12.4e}  {:>12.4e}",
+        m.roll, m.pitch, m.yaw
+    );
+    println!(
+        "RMS translation error {:.4e} m | max time-index lag {:.4} s | master switches {} | saturated {:.2} %",
+        s.rms_translation_error_m,
+        s.max_time_index_lag_s,
+        s.master_switches,
+        100.0 * s.saturated_fraction
+    );
+    println!(
+        "fallbacks: no root {}, still master {}, several roots {} | controller cycle median {:.0} ns, p99 {:.0} ns",
+        s.fallbacks.no_root,
+        s.fallbacks.flat,
+        s.fallbacks.chosen_of_many,
+        s.controller_cycle_ns.median,
+        s.controller_cycle_ns.p99
+    );
+}

@@ -1,0 +1,209 @@
+//! The ECAM controller (Section 2 of the paper), with a switched or a fixed master.
+//!
+//! Each cycle: predict the loads at the upcoming time index and choose the master; estimate the
+//! master's next position `x_hat = x_k + v_hat T` (Eq. 3) from its measured position and its
+//! planned velocity; solve the master's cam profile for the time index `t_hat` in
+//! `(t_hat_k, (k+1)T]` with the slope sign of `v_hat` (Eq. 4-6, 10-11); command every axis its
+//! profile at `t_hat` (Eq. 7, 12). The time index is a virtual clock that can lag wall-clock
+//! time, never lead it, and never runs backwards, so a master switch is bumpless.
+
+use super::master::MasterSelector;
+use super::predict::{normalised, LoadPredictor};
+use super::{Controller, ControllerError, ControllerKind, CycleReport, VelocityEstimate};
+use crate::backend::{AxisCommands, AxisStates};
+use crate::cam::{
+    predict_master_position_m, solve_time_index, CamMethod, CamProfile, CamWindow, Profile,
+    SolveOptions, TimeIndexQuery,
+};
+use crate::platform::AXES;
+use crate::servo::AxisCommand;
+
+/// How the master is chosen.
+#[derive(Debug, Clone, PartialEq)]
+enum Master {
+    Switching(MasterSelector),
+    Fixed(usize),
+}
+
+/// Tunables of the ECAM controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EcamOptions {
+    /// N, points per cam window.
+    pub window_points: usize,
+    /// The profile kind.
+    pub method: CamMethod,
+    /// The time-index solver's fallbacks.
+    pub solve: SolveOptions,
+    /// How v_hat is estimated.
+    pub master_velocity: VelocityEstimate,
+    /// Catch-up gain on the time-index lag (1/s).
+    pub catch_up_gain_per_s: f64,
+    /// Largest catch-up, as a fraction of the planned velocity.
+    pub max_catch_up: f64,
+    /// Master-switch hysteresis on |tau|/F_max.
+    pub switch_hysteresis: f64,
+    /// Minimum time between master switches (s).
+    pub min_dwell_s: f64,
+}
+
+/// The paper's ECAM controller.
+#[derive(Debug, Clone)]
+pub struct EcamController {
+    kind: ControllerKind,
+    predictor: LoadPredictor,
+    master: Master,
+    options: EcamOptions,
+    force_limits_n: [f64; AXES],
+    profiles: Vec<Profile>,
+    window_start: Option<usize>,
+    time_index_s: f64,
+}
+
+impl EcamController {
+    /// An ECAM controller; `kind` must be `Switching` or `Fixed`.
+    pub fn new(
+        kind: ControllerKind,
+        predictor: LoadPredictor,
+        options: EcamOptions,
+        force_limits_n: [f64; AXES],
+    ) -> Result<Self, ControllerError> {
+        let master = match kind {
+            ControllerKind::Fixed(i) => Master::Fixed(i),
+            _ => Master::Switching(MasterSelector::new(
+                options.switch_hysteresis,
+                options.min_dwell_s,
+            )),
+        };
+        let plan = predictor.plan();
+        let n = options.window_points.min(plan.len()).max(2);
+        let mut profiles = Vec::with_capacity(AXES);
+        for i in 0..AXES {
+            let values = plan.axis_positions_m(i);
+            let window = CamWindow::new(0.0, plan.period_s(), &values[..n.min(values.len())])
+                .map_err(|source| ControllerError::Cam { t_s: 0.0, source })?;
+            profiles.push(
+                Profile::with_capacity(options.method, &window, n)
+                    .map_err(|source| ControllerError::Cam { t_s: 0.0, source })?,
+            );
+        }
+        Ok(Self {
+            kind,
+            predictor,
+            master,
+            options: EcamOptions {
+                window_points: n,
+                ..options
+            },
+            force_limits_n,
+            profiles,
+            window_start: None,
+            time_index_s: 0.0,
+        })
+    }
+
+    /// Refits the six profiles to the window that starts at or before the time index.
+    fn refit(&mut self) -> Result<(), ControllerError> {
+        let plan = self.predictor.plan();
+        let t = plan.period_s();
+        let n = self.options.window_points;
+        let last_start = plan.len().saturating_sub(n);
+        let start = ((self.time_index_s / t + 1e-9).floor() as usize).min(last_start);
+        if self.window_start == Some(start) {
+            return Ok(());
+        }
+        for (i, profile) in self.profiles.iter_mut().enumerate() {
+            let values = &plan.axis_positions_m(i)[start..start + n];
+            let window = CamWindow::new(start as f64 * t, t, values).map_err(|source| {
+                ControllerError::Cam {
+                    t_s: self.time_index_s,
+                    source,
+                }
+            })?;
+            profile
+                .rebuild(self.options.method, &window)
+                .map_err(|source| ControllerError::Cam {
+                    t_s: self.time_index_s,
+                    source,
+                })?;
+        }
+        self.window_start = Some(start);
+        Ok(())
+    }
+}
+
+impl Controller for EcamController {
+    fn name(&self) -> String {
+        self.kind.label()
+    }
+
+    fn update(
+        &mut self,
+        k: usize,
+        states: &AxisStates,
+        commands: &mut AxisCommands,
+    ) -> Result<CycleReport, ControllerError> {
+        let plan_t = self.predictor.plan().period_s();
+        let plan_end = self.predictor.plan().end_s();
+        let wall_next = (k + 1) as f64 * plan_t;
+        let t_lo = self.time_index_s;
+
+        // Loads at the upcoming index decide the master.
+        let t_up = (t_lo + plan_t).min(plan_end);
+        let loads = self.predictor.loads_at(t_up)?;
+        let norm = normalised(&loads, &self.force_limits_n);
+        let (master, switch) = match &mut self.master {
+            Master::Fixed(i) => (*i, None),
+            Master::Switching(sel) => sel.update(k as f64 * plan_t, &norm, &loads),
+        };
+
+        self.refit()?;
+        let window_end =
+            (self.window_start.unwrap_or(0) + self.options.window_points - 1) as f64 * plan_t;
+        let t_hi = wall_next.min(window_end).min(plan_end);
+
+        let (t_hat, outcome) = if t_hi > t_lo {
+            let v_plan = match self.options.master_velocity {
+                VelocityEstimate::PlannedMean => {
+                    let ahead = (t_lo + plan_t).min(plan_end);
+                    let profile = &self.profiles[master];
+                    (profile.eval(ahead) - profile.eval(t_lo)) / plan_t
+                }
+                VelocityEstimate::PlannedInstant => self.predictor.plan().axis_at(master, t_lo).1,
+            };
+            let lag = (k as f64 * plan_t - t_lo).max(0.0);
+            let boost = (self.options.catch_up_gain_per_s * lag).min(self.options.max_catch_up);
+            let v_hat = v_plan * (1.0 + boost);
+            let query = TimeIndexQuery {
+                x_hat_m: predict_master_position_m(states[master].position_m, v_hat, plan_t),
+                v_hat_m_s: v_hat,
+                t_lo_s: t_lo,
+                t_hi_s: t_hi,
+            };
+            let profile = &self.profiles[master];
+            let ti = solve_time_index(profile, &query, &self.options.solve)
+                .map_err(|source| ControllerError::Cam { t_s: t_lo, source })?;
+            (ti.t_s.clamp(t_lo, t_hi), Some(ti.outcome))
+        } else {
+            // The plan is over: hold its last point.
+            (t_lo, None)
+        };
+
+        let rate = ((t_hat - t_lo) / plan_t).clamp(0.0, 2.0);
+        for (i, cmd) in commands.iter_mut().enumerate() {
+            let (_, v_plan, _) = self.predictor.plan().axis_at(i, t_hat);
+            *cmd = AxisCommand {
+                position_m: self.profiles[i].eval(t_hat),
+                velocity_m_s: v_plan * rate,
+                force_n: loads[i],
+            };
+        }
+        self.time_index_s = t_hat;
+        Ok(CycleReport {
+            time_index_s: t_hat,
+            master: Some(master),
+            switch,
+            outcome,
+            predicted_loads_n: loads,
+        })
+    }
+}

@@ -1,0 +1,53 @@
+//! Independent tracking: each axis follows its own plan by wall-clock time, with no ECAM. The
+//! baseline that shows what the cam coupling buys (or costs).
+
+use super::predict::LoadPredictor;
+use super::{Controller, ControllerError, CycleReport};
+use crate::backend::{AxisCommands, AxisStates};
+use crate::platform::AXES;
+use crate::servo::AxisCommand;
+
+/// The independent controller.
+#[derive(Debug, Clone)]
+pub struct IndependentController {
+    predictor: LoadPredictor,
+}
+
+impl IndependentController {
+    /// A controller for the predictor's plan.
+    pub fn new(predictor: LoadPredictor) -> Self {
+        Self { predictor }
+    }
+}
+
+impl Controller for IndependentController {
+    fn name(&self) -> String {
+        "independent".into()
+    }
+
+    fn update(
+        &mut self,
+        k: usize,
+        _states: &AxisStates,
+        commands: &mut AxisCommands,
+    ) -> Result<CycleReport, ControllerError> {
+        let plan = self.predictor.plan();
+        let t = ((k + 1) as f64 * plan.period_s()).min(plan.end_s());
+        let loads = self.predictor.loads_at(t)?;
+        for i in 0..AXES {
+            let (p, v, _) = self.predictor.plan().axis_at(i, t);
+            commands[i] = AxisCommand {
+                position_m: p,
+                velocity_m_s: v,
+                force_n: loads[i],
+            };
+        }
+        Ok(CycleReport {
+            time_index_s: t,
+            master: None,
+            switch: None,
+            outcome: None,
+            predicted_loads_n: loads,
+        })
+    }
+}

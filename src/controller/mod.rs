@@ -1,0 +1,212 @@
+//! Controllers: the paper's master-switching ECAM, the conventional fixed-master ECAM, and plain
+//! independent tracking, behind one [`Controller`] trait.
+//!
+//! A controller turns the measured axis states of cycle k (time kT) into the setpoints for time
+//! (k+1)T. It talks only in [`AxisState`]s and [`AxisCommand`]s, so the same code drives the
+//! model plant, the rapier plant or real drives.
+
+mod ecam;
+mod independent;
+mod master;
+mod predict;
+
+use serde::{Deserialize, Serialize};
+
+pub use ecam::{EcamController, EcamOptions};
+pub use independent::IndependentController;
+pub use master::{MasterSelector, MasterSwitch};
+pub use predict::LoadPredictor;
+
+use crate::backend::{AxisCommands, AxisStates};
+use crate::cam::{CamError, CamMethodSetting, SolveOptions, SolveOutcome};
+use crate::config::{positive, ConfigError};
+use crate::kinematics::{KinematicsError, SliderVector};
+use crate::platform::AXES;
+
+#[allow(unused_imports)]
+use crate::backend::AxisState;
+#[allow(unused_imports)]
+use crate::servo::AxisCommand;
+
+/// Which controller runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The paper's method: the master is switched to the most heavily loaded axis.
+    Switching,
+    /// The conventional fixed-master ECAM, with the master axis (0-based).
+    Fixed(usize),
+    /// Each axis follows its own plan by wall-clock time; no ECAM.
+    Independent,
+}
+
+impl ControllerKind {
+    /// Parses `switching`, `fixed`, `fixed:i` (i = 1..6, the axis numbering of the paper) or
+    /// `independent`; `fixed` alone uses `default_fixed` (1-based).
+    pub fn parse(text: &str, default_fixed: usize) -> Result<Self, ConfigError> {
+        let bad = |reason: String| ConfigError::Invalid {
+            key: "controller.kind".into(),
+            reason,
+        };
+        let axis = |n: usize| {
+            if (1..=AXES).contains(&n) {
+                Ok(n - 1)
+            } else {
+                Err(bad(format!("fixed master axis {n} is not in 1..={AXES}")))
+            }
+        };
+        match text.trim() {
+            "switching" => Ok(Self::Switching),
+            "independent" => Ok(Self::Independent),
+            "fixed" => Ok(Self::Fixed(axis(default_fixed)?)),
+            t => match t.strip_prefix("fixed:") {
+                Some(n) => {
+                    let n: usize = n.parse().map_err(|_| {
+                        bad(format!("`{t}`: the axis after `fixed:` must be 1..=6"))
+                    })?;
+                    Ok(Self::Fixed(axis(n)?))
+                }
+                None => Err(bad(format!(
+                    "`{t}` is not one of switching, fixed, fixed:i, independent"
+                ))),
+            },
+        }
+    }
+
+    /// The name used in reports: `switching`, `fixed:i` (1-based) or `independent`.
+    pub fn label(&self) -> String {
+        match self {
+            Self::Switching => "switching".into(),
+            Self::Fixed(i) => format!("fixed:{}", i + 1),
+            Self::Independent => "independent".into(),
+        }
+    }
+}
+
+/// How the master's velocity `v_hat_k` of Eq. 3 is estimated from the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityEstimate {
+    /// The planned mean velocity over the next period, `(f(t_k + T) - f(t_k)) / T`: a master on
+    /// its plan then predicts exactly the plan's next point.
+    PlannedMean,
+    /// The planned velocity at `t_k`: misses a curving plan by `f'' T^2 / 2` each cycle.
+    PlannedInstant,
+}
+
+/// The `[controller]` section.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSettings {
+    /// `switching`, `fixed`, `fixed:i` or `independent`.
+    pub kind: String,
+    /// The master axis of `fixed` (1-based).
+    pub fixed_master: usize,
+    /// N: planned points per cam profile (t_VR = N T).
+    pub window_points: usize,
+    /// `auto`, `polynomial` or `piecewise_linear`.
+    pub cam_method: CamMethodSetting,
+    /// Share of the power below the frequency that the `auto` rule compares with Nyquist/10.
+    pub auto_power_fraction: f64,
+    /// A new master must exceed the current one's |tau|/F_max by this much.
+    pub switch_hysteresis: f64,
+    /// The master is kept at least this long after a switch (s).
+    pub min_dwell_s: f64,
+    /// How v_hat of Eq. 3 is estimated.
+    pub master_velocity: VelocityEstimate,
+    /// Estimated master velocity is raised by this gain times the time-index lag, so a lagging
+    /// index catches up (1/s; 0 for the paper's literal rule).
+    pub catch_up_gain_per_s: f64,
+    /// ... by at most this fraction of the planned velocity.
+    pub max_catch_up: f64,
+    /// The time-index solver's fallbacks.
+    pub time_index: SolveOptions,
+}
+
+impl ControllerSettings {
+    /// Range checks, and the controller kind parsed.
+    pub fn validate(&self) -> Result<ControllerKind, ConfigError> {
+        if !(2..=64).contains(&self.window_points) {
+            return Err(ConfigError::Invalid {
+                key: "controller.window_points".into(),
+                reason: format!("{} is not in 2..=64", self.window_points),
+            });
+        }
+        positive(
+            "controller.auto_power_fraction",
+            self.auto_power_fraction,
+            false,
+        )?;
+        if self.auto_power_fraction > 1.0 {
+            return Err(ConfigError::Invalid {
+                key: "controller.auto_power_fraction".into(),
+                reason: "must be at most 1".into(),
+            });
+        }
+        positive("controller.switch_hysteresis", self.switch_hysteresis, true)?;
+        positive("controller.min_dwell_s", self.min_dwell_s, true)?;
+        positive(
+            "controller.catch_up_gain_per_s",
+            self.catch_up_gain_per_s,
+            true,
+        )?;
+        positive("controller.max_catch_up", self.max_catch_up, true)?;
+        self.time_index
+            .validate()
+            .map_err(|e| ConfigError::Invalid {
+                key: "controller.time_index".into(),
+                reason: e.to_string(),
+            })?;
+        ControllerKind::parse(&self.kind, self.fixed_master)
+    }
+}
+
+/// What a controller did in one cycle: its telemetry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleReport {
+    /// The time index the setpoints were taken at (s); wall-clock (k+1)T for `independent`.
+    pub time_index_s: f64,
+    /// The master axis (0-based), for the ECAM controllers.
+    pub master: Option<usize>,
+    /// A master switch that happened this cycle.
+    pub switch: Option<MasterSwitch>,
+    /// How the time index was solved, for the ECAM controllers.
+    pub outcome: Option<SolveOutcome>,
+    /// Predicted loads tau = J^T F (+ the sliders' inertia) at the upcoming index (N).
+    pub predicted_loads_n: SliderVector,
+}
+
+/// Errors of a controller.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControllerError {
+    /// The kinematics failed on the planned motion.
+    #[error("controller at t = {t_s:.3} s: {source}")]
+    Kinematics {
+        /// The time index (s).
+        t_s: f64,
+        /// Why.
+        source: KinematicsError,
+    },
+    /// The cam module refused an input.
+    #[error("controller at t = {t_s:.3} s: cam: {source}")]
+    Cam {
+        /// The time index (s).
+        t_s: f64,
+        /// Why.
+        source: CamError,
+    },
+}
+
+/// A controller: measured states of cycle k in, setpoints for time (k+1)T out.
+pub trait Controller {
+    /// The name used in reports.
+    fn name(&self) -> String;
+
+    /// Cycle k. `states` were measured at kT; `commands` receive the setpoints for (k+1)T.
+    fn update(
+        &mut self,
+        k: usize,
+        states: &AxisStates,
+        commands: &mut AxisCommands,
+    ) -> Result<CycleReport, ControllerError>;
+}

@@ -1,0 +1,89 @@
+//! Motion sources: where planned cockpit poses come from.
+//!
+//! A [`MotionSource`] gives the planned cockpit motion (pose, twist and its derivative, all in
+//! the base frame) at any time in `[0, duration]`. The planner samples it at the control period.
+//!
+//! - [`sinusoid`]: a sum of sinusoids per pose component around the home pose.
+//! - [`pose_csv`]: a CSV of timed poses, interpolated by a natural cubic spline.
+//! - [`ground`]: ground-motion records turned into a shake-table trajectory.
+
+pub mod ground;
+pub mod pose_csv;
+pub mod sinusoid;
+
+use serde::Deserialize;
+
+use crate::loads::CockpitMotion;
+
+pub use pose_csv::PoseCsv;
+pub use sinusoid::{Sinusoid, SinusoidComponent, SinusoidSettings};
+
+/// A source of planned cockpit motion.
+pub trait MotionSource {
+    /// How long the motion lasts (s).
+    fn duration_s(&self) -> f64;
+
+    /// The planned motion at `t_s` in `[0, duration]`.
+    fn sample(&self, t_s: f64) -> CockpitMotion;
+}
+
+/// Which source a scenario uses (`[motion] source`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SourceKind {
+    /// `[motion.sinusoid]`.
+    Sinusoid,
+    /// `[motion.pose_csv]`.
+    PoseCsv,
+}
+
+/// The `[motion.pose_csv]` section.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PoseCsvSettings {
+    /// The CSV file, relative to the working directory.
+    pub file: String,
+}
+
+/// The `[motion]` section.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSettings {
+    /// The source to use.
+    pub source: SourceKind,
+    /// Sinusoid settings.
+    pub sinusoid: SinusoidSettings,
+    /// Pose-CSV settings.
+    pub pose_csv: PoseCsvSettings,
+}
+
+/// Errors of motion sources.
+#[derive(Debug, thiserror::Error)]
+pub enum MotionError {
+    /// A file could not be read.
+    #[error("cannot read motion file {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A line of a file is bad.
+    #[error("{path}:{line}: {message}")]
+    Line {
+        /// The file.
+        path: String,
+        /// The 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A setting is bad.
+    #[error("invalid motion setting `{key}`: {reason}")]
+    Setting {
+        /// The dotted key.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+}

@@ -1,0 +1,28 @@
+//! Simulated plants behind the [`ServoBackend`](crate::backend::ServoBackend) trait.
+//!
+//! - [`model`]: the joint-space dynamics of the mechanism with the cockpit as the moving mass;
+//!   fast, for sweeps.
+
+pub mod model;
+
+use serde::Deserialize;
+
+pub use model::{ModelPlant, ModelPlantSettings};
+
+/// Which plant a run drives (`[plant] kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKind {
+    /// The joint-space model plant.
+    Model,
+}
+
+/// The `[plant]` section.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSettings {
+    /// The plant to simulate.
+    pub kind: PlantKind,
+    /// Settings of the model plant.
+    pub model: ModelPlantSettings,
+}

@@ -1,0 +1,324 @@
+//! The fast `model` plant: the joint-space dynamics of the parallel mechanism.
+//!
+//! The cockpit is the moving mass; links are massless here (the rapier plant has them). With the
+//! cockpit twist `x_dot = J p_dot` and `x_ddot = J (p_ddot - c)`, where `c = (dJ^-1/dt) x_dot` is
+//! the slider acceleration the twist alone causes, virtual work gives
+//!
+//! ```text
+//! (J^T M_x J + m_s I) p_ddot = u - b_rail p_dot - J^T [-m g; omega x I omega] + J^T M_x J c
+//! ```
+//!
+//! with `M_x = diag(m I, I_base)`, `m_s` each slider's moving mass and `u` the servo force of
+//! each slider after its limit. J comes from the kinematics at the pose found by forward
+//! kinematics of the sliders, so saturating one axis distorts the attitude as on the real
+//! platform. Integration is RK4 at a fixed step; setpoints are interpolated linearly across the
+//! control period as a CSP drive does.
+
+use nalgebra::{Matrix6, Vector3};
+use serde::Deserialize;
+
+use crate::backend::{
+    check_commands, AxisCommands, AxisFlags, AxisState, AxisStates, BackendError, Lifecycle,
+    LifecycleMachine, PlantTruth, ServoBackend,
+};
+use crate::config::{positive, ConfigError, KinematicsSettings};
+use crate::kinematics::{
+    forward, inverse, inverse_unchecked, slider_rates_and_accels, InverseJacobian, Pose,
+    SliderVector,
+};
+use crate::platform::{Platform, AXES};
+use crate::servo::{AxisCommand, ServoLaw, ServoParams};
+
+/// Settings of the model plant (`[plant.model]`).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ModelPlantSettings {
+    /// Integration step (s); the control period must be a whole number of steps.
+    pub step_s: f64,
+    /// Viscous friction of each slider on its rail (N s/m).
+    pub rail_damping_n_s_per_m: f64,
+}
+
+impl ModelPlantSettings {
+    /// Range checks.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("plant.model.step_s", self.step_s, false)?;
+        positive(
+            "plant.model.rail_damping_n_s_per_m",
+            self.rail_damping_n_s_per_m,
+            true,
+        )
+    }
+}
+
+/// The model plant as a [`ServoBackend`].
+#[derive(Debug, Clone)]
+pub struct ModelPlant {
+    platform: Platform,
+    kinematics: KinematicsSettings,
+    settings: ModelPlantSettings,
+    servo: ServoLaw,
+    period_s: f64,
+    substeps: usize,
+    lifecycle: LifecycleMachine,
+    position_m: SliderVector,
+    velocity_m_s: SliderVector,
+    pose: Pose,
+    held: AxisCommands,
+    force_n: SliderVector,
+    flags: [AxisFlags; AXES],
+    strokes: [[f64; 2]; AXES],
+}
+
+/// One evaluation of the dynamics.
+struct Derivative {
+    accel: SliderVector,
+    force: SliderVector,
+    pose: Pose,
+    saturated: [bool; AXES],
+    command_saturated: [bool; AXES],
+}
+
+impl ModelPlant {
+    /// A plant at rest at `start`, with the servo law and control period given.
+    pub fn new(
+        platform: &Platform,
+        kinematics: &KinematicsSettings,
+        settings: ModelPlantSettings,
+        servo: ServoParams,
+        period_s: f64,
+        start: &Pose,
+    ) -> Result<Self, BackendError> {
+        let fault = |reason: String| BackendError::Fault {
+            backend: "model".into(),
+            reason,
+        };
+        let ratio = period_s / settings.step_s;
+        let substeps = ratio.round();
+        if !(substeps >= 1.0) || (ratio - substeps).abs() > 1e-9 {
+            return Err(fault(format!(
+                "the control period {period_s} s is not a whole number of {} s steps",
+                settings.step_s
+            )));
+        }
+        let ik = inverse(platform, start).map_err(|e| fault(format!("start pose: {e}")))?;
+        let held = std::array::from_fn(|i| AxisCommand {
+            position_m: ik.sliders_m[i],
+            ..Default::default()
+        });
+        Ok(Self {
+            platform: platform.clone(),
+            kinematics: kinematics.clone(),
+            settings,
+            servo: ServoLaw::new(servo),
+            period_s,
+            substeps: substeps as usize,
+            lifecycle: LifecycleMachine::new("model"),
+            position_m: ik.sliders_m,
+            velocity_m_s: SliderVector::zeros(),
+            pose: *start,
+            held,
+            force_n: SliderVector::zeros(),
+            flags: [AxisFlags::default(); AXES],
+            strokes: std::array::from_fn(|i| platform.sliders[i].stroke_m),
+        })
+    }
+
+    fn fault(&mut self, reason: String) -> BackendError {
+        self.lifecycle.fault();
+        BackendError::Fault {
+            backend: "model".into(),
+            reason,
+        }
+    }
+
+    fn derivative(
+        &self,
+        p: &SliderVector,
+        v: &SliderVector,
+        seed: &Pose,
+        cmd: &dyn Fn(usize) -> AxisCommand,
+    ) -> Result<Derivative, String> {
+        let plat = &self.platform;
+        let fk = forward(plat, p, seed, &self.kinematics).map_err(|e| e.to_string())?;
+        let ik = inverse_unchecked(plat, &fk.pose).map_err(|e| e.to_string())?;
+        let j = InverseJacobian::new(plat, &ik)
+            .and_then(|ji| ji.invert(self.kinematics.max_condition_number))
+            .map_err(|e| e.to_string())?;
+        let twist = j.twist(v);
+        let vel = Vector3::new(twist[0], twist[1], twist[2]);
+        let omega = Vector3::new(twist[3], twist[4], twist[5]);
+        let zero = Vector3::zeros();
+        let (_, c) = slider_rates_and_accels(plat, &ik, &vel, &omega, &zero, &zero);
+
+        let cockpit = &plat.cockpit;
+        let r = fk.pose.angles.rotation();
+        let inertia = r * cockpit.inertia_cockpit * r.transpose();
+        let mut m_x = Matrix6::zeros();
+        m_x.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(nalgebra::Matrix3::identity() * cockpit.mass_kg));
+        m_x.fixed_view_mut::<3, 3>(3, 3).copy_from(&inertia);
+        let mut bias = nalgebra::Vector6::zeros();
+        bias.fixed_rows_mut::<3>(0)
+            .copy_from(&(-cockpit.mass_kg * plat.gravity_base));
+        bias.fixed_rows_mut::<3>(3)
+            .copy_from(&omega.cross(&(inertia * omega)));
+
+        let jm = j.matrix.transpose() * m_x * j.matrix;
+        let mut mass = jm;
+        let mut rhs = jm * c - j.matrix.transpose() * bias;
+        let mut force = SliderVector::zeros();
+        let mut saturated = [false; AXES];
+        let mut command_saturated = [false; AXES];
+        for i in 0..AXES {
+            let s = &plat.sliders[i];
+            mass[(i, i)] += s.moving_mass_kg;
+            let rail = plat.guideways[s.guideway].rotation_base * Vector3::y();
+            let out = self.servo.force(&cmd(i), p[i], v[i]);
+            force[i] = out.force_n;
+            saturated[i] = out.force_saturated;
+            command_saturated[i] = out.command_saturated;
+            rhs[i] += out.force_n - self.settings.rail_damping_n_s_per_m * v[i]
+                + s.moving_mass_kg * rail.dot(&plat.gravity_base);
+        }
+        let accel = mass
+            .cholesky()
+            .ok_or("the joint-space mass matrix is not positive definite")?
+            .solve(&rhs);
+        Ok(Derivative {
+            accel,
+            force,
+            pose: fk.pose,
+            saturated,
+            command_saturated,
+        })
+    }
+
+    /// Advances one control period towards `target`, interpolating from the held setpoints.
+    fn advance(&mut self, target: &AxisCommands) -> Result<(), String> {
+        let h = self.settings.step_s;
+        let from = self.held;
+        let n = self.substeps as f64;
+        let mut flags = [AxisFlags::default(); AXES];
+        for step in 0..self.substeps {
+            let at = |frac: f64| {
+                move |i: usize| {
+                    let a = &from[i];
+                    let b = &target[i];
+                    AxisCommand {
+                        position_m: a.position_m + (b.position_m - a.position_m) * frac,
+                        velocity_m_s: a.velocity_m_s + (b.velocity_m_s - a.velocity_m_s) * frac,
+                        force_n: a.force_n + (b.force_n - a.force_n) * frac,
+                    }
+                }
+            };
+            let s0 = step as f64 / n;
+            let s_half = (step as f64 + 0.5) / n;
+            let s1 = (step as f64 + 1.0) / n;
+            let (p, v) = (self.position_m, self.velocity_m_s);
+            let k1 = self.derivative(&p, &v, &self.pose, &at(s0))?;
+            let k2 = self.derivative(
+                &(p + v * (h / 2.0)),
+                &(v + k1.accel * (h / 2.0)),
+                &k1.pose,
+                &at(s_half),
+            )?;
+            let v2 = v + k1.accel * (h / 2.0);
+            let v3 = v + k2.accel * (h / 2.0);
+            let k3 = self.derivative(&(p + v2 * (h / 2.0)), &v3, &k2.pose, &at(s_half))?;
+            let v4 = v + k3.accel * h;
+            let k4 = self.derivative(&(p + v3 * h), &v4, &k3.pose, &at(s1))?;
+            self.position_m = p + (v + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
+            self.velocity_m_s =
+                v + (k1.accel + k2.accel * 2.0 + k3.accel * 2.0 + k4.accel) * (h / 6.0);
+            self.pose = k4.pose;
+            self.force_n = k1.force;
+            for (i, f) in flags.iter_mut().enumerate() {
+                f.force_saturated |= k1.saturated[i];
+                f.command_saturated |= k1.command_saturated[i];
+            }
+        }
+        let fk = forward(
+            &self.platform,
+            &self.position_m,
+            &self.pose,
+            &self.kinematics,
+        )
+        .map_err(|e| e.to_string())?;
+        self.pose = fk.pose;
+        for (i, f) in flags.iter_mut().enumerate() {
+            let [lo, hi] = self.strokes[i];
+            f.at_limit = self.position_m[i] <= lo || self.position_m[i] >= hi;
+        }
+        self.flags = flags;
+        self.held = *target;
+        if let Some(i) = flags.iter().position(|f| f.at_limit) {
+            return Err(format!(
+                "slider {} reached its limit switch at {:.6} m",
+                i + 1,
+                self.position_m[i]
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl ServoBackend for ModelPlant {
+    fn name(&self) -> &str {
+        "model"
+    }
+
+    fn period_s(&self) -> f64 {
+        self.period_s
+    }
+
+    fn lifecycle(&self) -> Lifecycle {
+        self.lifecycle.state()
+    }
+
+    fn configure(&mut self) -> Result<(), BackendError> {
+        self.lifecycle.configure()
+    }
+
+    fn enable(&mut self) -> Result<(), BackendError> {
+        self.lifecycle.enable()?;
+        // Powering up holds the measured positions.
+        self.held = std::array::from_fn(|i| AxisCommand {
+            position_m: self.position_m[i],
+            ..Default::default()
+        });
+        Ok(())
+    }
+
+    fn disable(&mut self) -> Result<(), BackendError> {
+        self.lifecycle.disable()
+    }
+
+    fn reset_fault(&mut self) -> Result<(), BackendError> {
+        self.lifecycle.reset_fault()
+    }
+
+    fn read(&mut self) -> Result<AxisStates, BackendError> {
+        self.lifecycle.check_read()?;
+        Ok(std::array::from_fn(|i| AxisState {
+            position_m: self.position_m[i],
+            velocity_m_s: self.velocity_m_s[i],
+            force_n: self.force_n[i],
+            flags: self.flags[i],
+        }))
+    }
+
+    fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError> {
+        self.lifecycle.check_write()?;
+        check_commands("model", commands, &self.strokes)?;
+        self.advance(commands).map_err(|reason| self.fault(reason))
+    }
+
+    fn truth(&self) -> Option<PlantTruth> {
+        Some(PlantTruth {
+            cockpit: self.pose,
+            max_closure_error_m: 0.0,
+            min_clearance_m: None,
+        })
+    }
+}

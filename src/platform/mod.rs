@@ -1,0 +1,152 @@
+//! The SP-120 platform: guideways, sliders, links, upper ball joints and the cockpit.
+//!
+//! A [`Platform`] is built once from `urdf/sp120.urdf` (geometry, inertia, stroke and effort
+//! limits, the declared loop closures) and the `[platform]` section of the config (what URDF
+//! cannot hold). Everything downstream (kinematics, loads, the simulated plants) reads this one
+//! model, so no dimension is repeated in code.
+//!
+//! Frames: the base frame O has its origin at the base centre and z up. Guideway k has a frame
+//! S_k with origin `c_k`, x radially out, y along the rail and z up; slider i's position `p_i`
+//! is its coordinate along y_k. The cockpit frame G has its origin at the cockpit's mass centre.
+
+mod urdf;
+
+use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
+
+pub use urdf::UrdfError;
+
+use crate::config::PlatformSettings;
+use crate::kinematics::Pose;
+
+/// The number of sliders (actuated axes) of the SP-120.
+pub const AXES: usize = 6;
+
+/// One guideway (rail) fixed to the base.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Guideway {
+    /// The URDF link name of the guideway.
+    pub name: String,
+    /// Origin `c_k` of the guideway frame S_k in the base frame (m).
+    pub origin_base: Point3<f64>,
+    /// Rotation from S_k to the base frame: its columns are x_k, y_k (the rail) and z_k.
+    pub rotation_base: Rotation3<f64>,
+}
+
+/// One slider with the link that it carries.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Slider {
+    /// The URDF link name of the slider.
+    pub name: String,
+    /// The URDF prismatic joint that moves it.
+    pub joint: String,
+    /// Index of its guideway in [`Platform::guideways`].
+    pub guideway: usize,
+    /// Slider position `p_i` at the URDF's zero joint coordinate, the assembled home (m).
+    pub home_m: f64,
+    /// Limit-switch positions `[lower, upper]` of `p_i` (m).
+    pub stroke_m: [f64; 2],
+    /// The mechanical force rating of the axis from the URDF `effort` (N).
+    pub effort_rating_n: f64,
+    /// The velocity rating of the axis from the URDF `velocity` (m/s).
+    pub velocity_rating_m_s: f64,
+    /// The lower (slider-side) joint centre in S_k when `p_i = 0` (m); the slider moves it along y_k.
+    pub lower_joint_guideway: Vector3<f64>,
+    /// Index of the upper ball joint in [`Platform::upper_joints_cockpit`] that its link ends at.
+    pub upper_joint: usize,
+    /// Inverse-kinematics branch: +1 when the slider sits at larger y_k than the upper joint.
+    pub branch: f64,
+    /// Mass moving with the slider along the rail: the slider plus the joint parts between it and
+    /// the link (kg).
+    pub moving_mass_kg: f64,
+    /// The fixed-length link from the lower to the upper joint.
+    pub link: Link,
+}
+
+/// A fixed-length link between a slider and an upper ball joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    /// The URDF link name.
+    pub name: String,
+    /// Distance between the joint centres (m).
+    pub length_m: f64,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Distance of the mass centre from the lower joint, along the link, as a fraction of the
+    /// length (0.5 for a uniform rod).
+    pub com_fraction: f64,
+    /// Moment of inertia about an axis through the mass centre perpendicular to the link (kg m^2).
+    pub inertia_transverse_kg_m2: f64,
+}
+
+/// The cockpit (upper platform with its occupant).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cockpit {
+    /// The URDF link name.
+    pub name: String,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Inertia tensor about G in the cockpit frame (kg m^2).
+    pub inertia_cockpit: Matrix3<f64>,
+    /// The pose at which the URDF is assembled (all joint coordinates zero).
+    pub home: Pose,
+}
+
+/// The whole platform model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Platform {
+    /// The three guideways.
+    pub guideways: Vec<Guideway>,
+    /// The six sliders, in the paper's numbering (slider i is `sliders[i - 1]`).
+    pub sliders: [Slider; AXES],
+    /// The upper ball joints `q_k` in the cockpit frame G (m).
+    pub upper_joints_cockpit: Vec<Point3<f64>>,
+    /// The cockpit.
+    pub cockpit: Cockpit,
+    /// Gravity in the base frame (m/s^2).
+    pub gravity_base: Vector3<f64>,
+    /// Smallest allowed distance between neighbouring sliders of one guideway (m).
+    pub min_slider_gap_m: f64,
+    /// Pairs of slider indices `(lower, upper)` on one guideway, `lower` at smaller y_k, whose
+    /// gap `p_upper - p_lower` must stay at least [`Platform::min_slider_gap_m`].
+    pub gap_pairs: Vec<(usize, usize)>,
+}
+
+impl Platform {
+    /// Loads the platform from a URDF file and the platform settings.
+    pub fn from_urdf_file(
+        path: impl AsRef<std::path::Path>,
+        settings: &PlatformSettings,
+    ) -> Result<Self, UrdfError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| UrdfError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        urdf::build(&text, &path.display().to_string(), settings)
+    }
+
+    /// Loads the platform from URDF text; `name` is used in error messages.
+    pub fn from_urdf_str(
+        text: &str,
+        name: &str,
+        settings: &PlatformSettings,
+    ) -> Result<Self, UrdfError> {
+        urdf::build(text, name, settings)
+    }
+
+    /// The shipped platform, `urdf/sp120.urdf`, with the given settings.
+    pub fn shipped(settings: &PlatformSettings) -> Result<Self, UrdfError> {
+        urdf::build(SHIPPED_URDF, "urdf/sp120.urdf (built in)", settings)
+    }
+
+    /// The guideway frame of slider `i` (0-based).
+    pub fn guideway_of(&self, i: usize) -> &Guideway {
+        &self.guideways[self.sliders[i].guideway]
+    }
+}
+
+/// The shipped URDF, compiled in so that the binary runs from anywhere.
+pub const SHIPPED_URDF: &str = include_str!("../../urdf/sp120.urdf");
+
+/// The path of the shipped URDF relative to the repository root.
+pub const SHIPPED_URDF_PATH: &str = "urdf/sp120.urdf";

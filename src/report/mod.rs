@@ -1,0 +1,3 @@
+//! Reports: figures and tables written from computed results. [`plot`] writes PNG line plots.
+
+pub mod plot;

@@ -1,0 +1,215 @@
+//! A scenario: the config (shipped defaults plus overlays) turned into the objects of a run:
+//! platform, plan, cam method, controller and plant.
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use crate::backend::{BackendError, ServoBackend};
+use crate::cam::{select_method, CamError, MethodDecision};
+use crate::config::{Config, ConfigError};
+use crate::controller::{
+    Controller, ControllerError, ControllerKind, EcamController, EcamOptions,
+    IndependentController, LoadPredictor,
+};
+use crate::motion::{MotionError, MotionSource, PoseCsv, Sinusoid, SourceKind};
+use crate::plan::{Plan, PlanError};
+use crate::plant::{ModelPlant, PlantKind};
+use crate::platform::{Platform, AXES};
+use crate::signal::welch_psd;
+
+/// Errors of building a scenario.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The configuration is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The motion source failed.
+    #[error(transparent)]
+    Motion(#[from] MotionError),
+    /// The plan is infeasible.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The cam method could not be chosen.
+    #[error("choosing the cam method: {0}")]
+    Cam(#[from] CamError),
+    /// The spectrum of the plan could not be computed.
+    #[error("spectrum of the plan: {0}")]
+    Spectrum(String),
+    /// The controller could not be built.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+    /// The plant could not be built.
+    #[error(transparent)]
+    Backend(#[from] BackendError),
+}
+
+/// A built scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The configuration it was built from.
+    pub config: Config,
+    /// The platform.
+    pub platform: Arc<Platform>,
+    /// The plan.
+    pub plan: Arc<Plan>,
+    /// The controller named in the config.
+    pub controller: ControllerKind,
+    /// The cam method and the numbers that decided it.
+    pub cam: MethodDecision,
+}
+
+/// The cam decision in a serialisable form for summaries.
+#[derive(Debug, Clone, Serialize)]
+pub struct CamReport {
+    /// `polynomial` or `piecewise_linear`.
+    pub method: crate::cam::CamMethod,
+    /// The frequency below which the configured share of the planned sliders' power lies (Hz).
+    pub content_hz: f64,
+    /// One tenth of the Nyquist frequency (Hz).
+    pub threshold_hz: f64,
+    /// Whether the config forced the method.
+    pub forced: bool,
+}
+
+impl Scenario {
+    /// Builds the scenario described by `config` on `platform`.
+    pub fn build(config: Config, platform: Platform) -> Result<Self, ScenarioError> {
+        let controller = config.controller.validate()?;
+        let source = motion_source(&config, &platform)?;
+        let duration = if config.run.duration_s > 0.0 {
+            config.run.duration_s.min(source.duration_s())
+        } else {
+            source.duration_s()
+        };
+        let plan = Plan::build(
+            &platform,
+            source.as_ref(),
+            config.run.control_period_s,
+            duration,
+        )?;
+        let cam = choose_cam(&config, &plan)?;
+        Ok(Self {
+            config,
+            platform: Arc::new(platform),
+            plan: Arc::new(plan),
+            controller,
+            cam,
+        })
+    }
+
+    /// The cam decision for summaries.
+    pub fn cam_report(&self) -> CamReport {
+        CamReport {
+            method: self.cam.method,
+            content_hz: self.cam.occupied_bandwidth_hz,
+            threshold_hz: self.cam.threshold_hz,
+            forced: self.cam.forced,
+        }
+    }
+
+    /// The force limits F_max,i (N).
+    pub fn force_limits_n(&self) -> [f64; AXES] {
+        [self.config.servo.force_limit_n; AXES]
+    }
+
+    /// A controller of the given kind for this scenario.
+    pub fn controller(&self, kind: ControllerKind) -> Result<Box<dyn Controller>, ScenarioError> {
+        let predictor = LoadPredictor::new(
+            self.platform.clone(),
+            self.plan.clone(),
+            &self.config.kinematics,
+        );
+        let c = &self.config.controller;
+        Ok(match kind {
+            ControllerKind::Independent => Box::new(IndependentController::new(predictor)),
+            _ => Box::new(EcamController::new(
+                kind,
+                predictor,
+                EcamOptions {
+                    window_points: c.window_points,
+                    method: self.cam.method,
+                    solve: c.time_index,
+                    master_velocity: c.master_velocity,
+                    catch_up_gain_per_s: c.catch_up_gain_per_s,
+                    max_catch_up: c.max_catch_up,
+                    switch_hysteresis: c.switch_hysteresis,
+                    min_dwell_s: c.min_dwell_s,
+                },
+                self.force_limits_n(),
+            )?),
+        })
+    }
+
+    /// The configured plant, at rest at the plan's first pose.
+    pub fn backend(&self) -> Result<Box<dyn ServoBackend>, ScenarioError> {
+        let start = self.plan.motion(0).pose;
+        match self.config.plant.kind {
+            PlantKind::Model => Ok(Box::new(ModelPlant::new(
+                &self.platform,
+                &self.config.kinematics,
+                self.config.plant.model,
+                self.config.servo,
+                self.config.run.control_period_s,
+                &start,
+            )?)),
+        }
+    }
+}
+
+fn motion_source(
+    config: &Config,
+    platform: &Platform,
+) -> Result<Box<dyn MotionSource>, ScenarioError> {
+    let m = &config.motion;
+    Ok(match m.source {
+        SourceKind::Sinusoid => Box::new(Sinusoid::new(platform.cockpit.home, m.sinusoid.clone())?),
+        SourceKind::PoseCsv => {
+            if m.pose_csv.file.is_empty() {
+                return Err(ConfigError::Invalid {
+                    key: "motion.pose_csv.file".into(),
+                    reason: "is empty but motion.source = \"pose_csv\"".into(),
+                }
+                .into());
+            }
+            Box::new(PoseCsv::from_file(&m.pose_csv.file)?)
+        }
+    })
+}
+
+/// The paper's rule on the summed spectrum of the six planned slider positions.
+fn choose_cam(config: &Config, plan: &Plan) -> Result<MethodDecision, ScenarioError> {
+    let t = plan.period_s();
+    let len = plan.len();
+    let seg = (len.min(4096) / 2) * 2;
+    let c = &config.controller;
+    if seg < 4 {
+        return Ok(select_method(
+            c.cam_method,
+            &[0.0],
+            &[0.0],
+            t,
+            c.auto_power_fraction,
+        )?);
+    }
+    let mut total: Vec<f64> = Vec::new();
+    let mut freqs: Vec<f64> = Vec::new();
+    for i in 0..AXES {
+        let psd = welch_psd(plan.axis_positions_m(i), t, seg)
+            .map_err(|e| ScenarioError::Spectrum(e.to_string()))?;
+        if total.is_empty() {
+            total = vec![0.0; psd.density.len()];
+            freqs = psd.frequencies_hz();
+        }
+        for (acc, d) in total.iter_mut().zip(&psd.density) {
+            *acc += d;
+        }
+    }
+    Ok(select_method(
+        c.cam_method,
+        &freqs,
+        &total,
+        t,
+        c.auto_power_fraction,
+    )?)
+}

@@ -1,0 +1,95 @@
+//! The `sp120` binary: JSON output, and a clear message plus a non-zero exit on bad input.
+
+use std::process::Command;
+
+fn sp120(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args(args)
+        .output()
+        .expect("run sp120")
+}
+
+#[test]
+fn kin_json_has_the_documented_fields() {
+    let out = sp120(&["kin", "--pose", "0,0,1.3,0,0,0", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let sliders = v["sliders_m"].as_array().unwrap();
+    assert_eq!(sliders.len(), 6);
+    assert!((sliders[0].as_f64().unwrap() + 0.28f64.sqrt()).abs() < 1e-12);
+    assert_eq!(v["jacobian_inv"].as_array().unwrap().len(), 6);
+    assert!(v["condition_number"].as_f64().unwrap() > 1.0);
+    let loads = v["loads_n"].as_array().unwrap();
+    // m g sqrt(0.28) / 6 per slider at rest at home (see tests/kinematics.rs).
+    let expect = 300.0 * 9.81 * 0.28f64.sqrt() / 6.0;
+    assert!((loads[0].as_f64().unwrap().abs() - expect).abs() < 1e-9);
+}
+
+#[test]
+fn fk_json_inverts_kin() {
+    let s = 0.28f64.sqrt();
+    let sliders = format!("{},{s},{},{s},{},{s}", -s, -s, -s);
+    let out = sp120(&["fk", "--sliders", &sliders, "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pose = v["pose"].as_array().unwrap();
+    assert!((pose[2].as_f64().unwrap() - 1.3).abs() < 1e-9);
+    assert!(v["iterations"].as_u64().is_some());
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = sp120(args);
+    assert!(!out.status.success(), "expected failure for {args:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(needle),
+        "stderr for {args:?} lacks `{needle}`: {err}"
+    );
+}
+
+#[test]
+fn bad_input_exits_non_zero_with_a_clear_message() {
+    fails_with(&["kin", "--pose", "0,0,3,0,0,0"], "unreachable");
+    fails_with(&["kin", "--pose", "0,0,NaN,0,0,0"], "not finite");
+    fails_with(&["kin", "--pose", "0,0,0.75,0,0,0"], "limit switches");
+    fails_with(&["kin", "--pose", "0,0,1.3"], "needs 6");
+    fails_with(
+        &["fk", "--sliders", "0.95,0.5,-0.5,0.5,-0.5,0.5"],
+        "slider 1",
+    );
+    let dir = std::env::temp_dir().join(format!("sp120-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad_cfg = dir.join("bad.toml");
+    std::fs::write(&bad_cfg, "[platform]\nmin_gap = 1\n").unwrap();
+    fails_with(
+        &[
+            "kin",
+            "--pose",
+            "0,0,1.3,0,0,0",
+            "--config",
+            bad_cfg.to_str().unwrap(),
+        ],
+        "platform.min_gap",
+    );
+    let bad_urdf = dir.join("bad.urdf");
+    std::fs::write(&bad_urdf, "<robot name=\"x\"><link name=").unwrap();
+    fails_with(
+        &[
+            "kin",
+            "--pose",
+            "0,0,1.3,0,0,0",
+            "--urdf",
+            bad_urdf.to_str().unwrap(),
+        ],
+        "bad.urdf",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

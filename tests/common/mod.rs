@@ -1,0 +1,39 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use sp120::config::Config;
+use sp120::platform::Platform;
+
+/// A small deterministic generator (SplitMix64), so every test run sees the same samples.
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator with a fixed seed.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// A uniform sample in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A uniform sample in [-a, a].
+    pub fn sym(&mut self, a: f64) -> f64 {
+        a * (2.0 * self.unit() - 1.0)
+    }
+}
+
+/// The shipped config and platform.
+pub fn shipped() -> (Config, Platform) {
+    let config = Config::shipped().expect("shipped config");
+    let platform = Platform::shipped(&config.platform).expect("shipped platform");
+    (config, platform)
+}
+
+pub mod ideal;
