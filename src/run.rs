@@ -6,6 +6,7 @@
 //! actual attitude). The actual pose is the simulator's ground truth where there is one, else
 //! forward kinematics of the measured sliders.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use serde::Serialize;
@@ -161,6 +162,8 @@ pub struct RunSummary {
     pub controller_cycle_ns: Percentiles,
     /// The largest loop-closure separation seen (m), for plants that have one.
     pub max_closure_error_m: f64,
+    /// Whether the run was stopped before the end of the plan (Ctrl-C, SIGTERM).
+    pub stopped_early: bool,
 }
 
 /// The result of a run.
@@ -172,7 +175,8 @@ pub struct RunOutput {
     pub switches: Vec<MasterSwitch>,
 }
 
-/// Runs `controller` against `backend` over the whole plan.
+/// Runs `controller` against `backend` over the whole plan, or until `stop` is set (checked
+/// once per cycle, so a signal handler can end a run cleanly).
 pub fn run_closed_loop(
     platform: &Platform,
     kinematics: &KinematicsSettings,
@@ -180,6 +184,7 @@ pub fn run_closed_loop(
     backend: &mut dyn ServoBackend,
     controller: &mut dyn Controller,
     observer: &mut dyn RunObserver,
+    stop: &AtomicBool,
 ) -> Result<RunOutput, RunError> {
     let period = plan.period_s();
     if (backend.period_s() - period).abs() > 1e-12 {
@@ -204,7 +209,12 @@ pub fn run_closed_loop(
     let mut commands: AxisCommands = Default::default();
     let mut seed = plan.motion(0).pose;
     let mut timings = Vec::with_capacity(cycles);
+    let mut stopped_early = false;
     for k in 0..cycles {
+        if stop.load(Ordering::Relaxed) {
+            stopped_early = true;
+            break;
+        }
         let t_s = k as f64 * period;
         let states = backend.read().map_err(be(k))?;
         let started = Instant::now();
@@ -247,14 +257,15 @@ pub fn run_closed_loop(
         backend.write(&commands).map_err(be(k))?;
     }
     backend.disable().map_err(be(cycles))?;
-    let summary = acc.finish(
+    let mut summary = acc.finish(
         controller.name(),
         backend.name().to_string(),
         period,
-        cycles,
+        acc.n,
         switches.len(),
         &mut timings,
     );
+    summary.stopped_early = stopped_early;
     Ok(RunOutput { summary, switches })
 }
 
@@ -348,6 +359,7 @@ impl Accumulator {
                 p99: pick(0.99),
             },
             max_closure_error_m: self.max_closure,
+            stopped_early: false,
         }
     }
 }

@@ -176,6 +176,7 @@ pub fn run_scenario(
     scenario: &Scenario,
     controller: sp120::controller::ControllerKind,
     observer: &mut dyn RunObserver,
+    stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<RunReport> {
     let mut ctrl = scenario.controller(controller)?;
     let mut backend = scenario.backend()?;
@@ -186,6 +187,7 @@ pub fn run_scenario(
         backend.as_mut(),
         ctrl.as_mut(),
         observer,
+        stop,
     )?;
     Ok(RunReport {
         scenario: scenario.config.run.name.clone(),
@@ -199,7 +201,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let platform = args.model.platform(&config)?;
     let scenario = Scenario::build(config, platform)?;
     let mut progress = Progress::new(scenario.plan.len() - 1, &scenario.controller.label());
-    let report = run_scenario(&scenario, scenario.controller, &mut progress);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let report = run_scenario(&scenario, scenario.controller, &mut progress, &stop);
     progress.finish();
     let report = report?;
     print_summary(&report);
