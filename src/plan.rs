@@ -16,7 +16,7 @@ use crate::platform::{Platform, AXES};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
     /// A planned pose is infeasible.
-    #[error("planned pose at t = {t_s:.3} s: {source}")]
+    #[error("planned pose at t = {t_s:.3} s")]
     Pose {
         /// The time (s).
         t_s: f64,

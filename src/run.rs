@@ -23,7 +23,7 @@ use crate::platform::{Platform, AXES};
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// The backend failed or refused a command.
-    #[error("cycle {cycle} (t = {t_s:.3} s): {source}")]
+    #[error("cycle {cycle} (t = {t_s:.3} s)")]
     Backend {
         /// The cycle.
         cycle: usize,
@@ -33,7 +33,7 @@ pub enum RunError {
         source: BackendError,
     },
     /// The controller failed.
-    #[error("cycle {cycle}: {source}")]
+    #[error("cycle {cycle}")]
     Controller {
         /// The cycle.
         cycle: usize,
@@ -41,7 +41,7 @@ pub enum RunError {
         source: ControllerError,
     },
     /// Forward kinematics of the measured sliders failed.
-    #[error("cycle {cycle}: estimating the cockpit pose: {source}")]
+    #[error("cycle {cycle}: estimating the cockpit pose")]
     Estimate {
         /// The cycle.
         cycle: usize,

@@ -31,7 +31,7 @@ pub enum ScenarioError {
     #[error(transparent)]
     Plan(#[from] PlanError),
     /// The cam method could not be chosen.
-    #[error("choosing the cam method: {0}")]
+    #[error("choosing the cam method")]
     Cam(#[from] CamError),
     /// The spectrum of the plan could not be computed.
     #[error("spectrum of the plan: {0}")]

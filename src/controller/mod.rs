@@ -180,7 +180,7 @@ pub struct CycleReport {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ControllerError {
     /// The kinematics failed on the planned motion.
-    #[error("controller at t = {t_s:.3} s: {source}")]
+    #[error("controller at t = {t_s:.3} s")]
     Kinematics {
         /// The time index (s).
         t_s: f64,
@@ -188,7 +188,7 @@ pub enum ControllerError {
         source: KinematicsError,
     },
     /// The cam module refused an input.
-    #[error("controller at t = {t_s:.3} s: cam: {source}")]
+    #[error("controller at t = {t_s:.3} s: cam")]
     Cam {
         /// The time index (s).
         t_s: f64,

@@ -61,7 +61,7 @@ pub struct MotionSettings {
 #[derive(Debug, thiserror::Error)]
 pub enum MotionError {
     /// A file could not be read.
-    #[error("cannot read motion file {path}: {source}")]
+    #[error("cannot read motion file {path}")]
     Io {
         /// The file.
         path: String,

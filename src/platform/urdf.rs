@@ -32,7 +32,7 @@ const ASSEMBLY_TOLERANCE_M: f64 = 1e-6;
 #[derive(Debug, thiserror::Error)]
 pub enum UrdfError {
     /// The file could not be read.
-    #[error("cannot read URDF file {path}: {source}")]
+    #[error("cannot read URDF file {path}")]
     Io {
         /// The file.
         path: PathBuf,

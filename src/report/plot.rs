@@ -89,7 +89,7 @@ pub enum PlotError {
     #[error("output path {0:?} has no file name")]
     Path(PathBuf),
     /// Moving the finished file into place failed.
-    #[error("cannot write {path:?}: {source}")]
+    #[error("cannot write {path:?}")]
     Io {
         /// Destination path.
         path: PathBuf,

@@ -6,7 +6,7 @@ use crate::signal::SignalError;
 #[derive(Debug, thiserror::Error)]
 pub enum GroundMotionError {
     /// The file could not be read or written.
-    #[error("{file}: cannot {action}: {source}")]
+    #[error("{file}: cannot {action}")]
     Io {
         /// File concerned.
         file: String,
@@ -160,6 +160,6 @@ pub enum GroundMotionError {
         smallest_scale: f64,
     },
     /// A signal-processing step rejected its input.
-    #[error("signal processing: {0}")]
+    #[error("signal processing")]
     Signal(#[from] SignalError),
 }

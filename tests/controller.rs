@@ -1,0 +1,175 @@
+//! The three controllers in closed loop on the model plant and on an ideal backend.
+
+mod common;
+
+use std::sync::atomic::AtomicBool;
+
+use common::ideal::IdealBackend;
+use sp120::config::Config;
+use sp120::controller::ControllerKind;
+use sp120::kinematics::SliderVector;
+use sp120::platform::{Platform, AXES};
+use sp120::run::{run_closed_loop, NoObserver, RunSummary};
+use sp120::scenario::Scenario;
+
+fn scenario(overlay: &str) -> Scenario {
+    let config = Config::from_overlay_texts(&[("test overlay", overlay)]).expect("config");
+    let platform = Platform::shipped(&config.platform).expect("platform");
+    Scenario::build(config, platform).expect("scenario")
+}
+
+fn run(s: &Scenario, kind: ControllerKind) -> RunSummary {
+    let mut c = s.controller(kind).expect("controller");
+    let mut b = s.backend().expect("backend");
+    run_closed_loop(
+        &s.platform,
+        &s.config.kinematics,
+        &s.plan,
+        b.as_mut(),
+        c.as_mut(),
+        &mut NoObserver,
+        &AtomicBool::new(false),
+    )
+    .expect("run")
+    .summary
+}
+
+fn rpy(s: &RunSummary) -> [f64; 3] {
+    let a = s.rms_attitude_error_rad;
+    [a.roll, a.pitch, a.yaw]
+}
+
+const MODEL: &str = "[plant]\nkind = \"model\"\n";
+
+#[test]
+fn unsaturated_all_three_controllers_track_the_sinusoid() {
+    let s = scenario(MODEL);
+    for kind in [
+        ControllerKind::Switching,
+        ControllerKind::Fixed(0),
+        ControllerKind::Independent,
+    ] {
+        let r = run(&s, kind);
+        assert_eq!(r.saturated_fraction, 0.0, "{kind:?} saturated");
+        for (e, name) in rpy(&r).iter().zip(["roll", "pitch", "yaw"]) {
+            assert!(*e < 1e-4, "{kind:?}: RMS {name} error {e:e} rad");
+        }
+    }
+}
+
+#[test]
+fn ecam_on_an_ideal_plant_reproduces_the_plan() {
+    // Positions that follow their commands exactly leave the time index on wall-clock time,
+    // so the ECAM's only error is the cam interpolation between planned points: none at them.
+    let s = scenario(MODEL);
+    for kind in [ControllerKind::Switching, ControllerKind::Fixed(2)] {
+        let start = s.plan.sliders_at(0);
+        let mut b = IdealBackend::new(
+            &s.platform,
+            s.plan.period_s(),
+            std::array::from_fn(|i| start[i]),
+        );
+        let mut c = s.controller(kind).unwrap();
+        let r = run_closed_loop(
+            &s.platform,
+            &s.config.kinematics,
+            &s.plan,
+            &mut b,
+            c.as_mut(),
+            &mut NoObserver,
+            &AtomicBool::new(false),
+        )
+        .unwrap()
+        .summary;
+        assert!(
+            r.max_time_index_lag_s < 1e-9,
+            "{kind:?} lag {}",
+            r.max_time_index_lag_s
+        );
+        assert!(
+            r.rms_translation_error_m < 1e-9,
+            "{kind:?}: {}",
+            r.rms_translation_error_m
+        );
+        assert!(rpy(&r).iter().all(|e| *e < 1e-9), "{kind:?}: {:?}", rpy(&r));
+    }
+}
+
+/// The axis with the smallest RMS predicted load over the plan.
+fn least_loaded_axis(s: &Scenario) -> usize {
+    let predictor = sp120::controller::LoadPredictor::new(
+        s.platform.clone(),
+        s.plan.clone(),
+        &s.config.kinematics,
+    );
+    let mut sq = SliderVector::zeros();
+    for k in 0..s.plan.len() {
+        let l = predictor.loads_at(k as f64 * s.plan.period_s()).unwrap();
+        sq += l.component_mul(&l);
+    }
+    (0..AXES).min_by(|&a, &b| sq[a].total_cmp(&sq[b])).unwrap()
+}
+
+#[test]
+fn with_saturation_switching_beats_a_lightly_loaded_fixed_master() {
+    // 600 N is below the peak loads of the default sinusoid (about 700 N), so the most
+    // heavily loaded axes saturate for several per cent of the cycles.
+    let s = scenario(&format!("{MODEL}[servo]\nforce_limit_n = 600.0\n"));
+    let light = least_loaded_axis(&s);
+    let switching = run(&s, ControllerKind::Switching);
+    let fixed = run(&s, ControllerKind::Fixed(light));
+    let independent = run(&s, ControllerKind::Independent);
+    println!(
+        "light master {}: switching {:?}, fixed {:?}, independent {:?}",
+        light + 1,
+        rpy(&switching),
+        rpy(&fixed),
+        rpy(&independent)
+    );
+    assert!(switching.saturated_fraction > 0.01 && fixed.saturated_fraction > 0.01);
+    for (c, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
+        assert!(
+            rpy(&switching)[c] < rpy(&fixed)[c],
+            "{name}: switching {} vs fixed:{} {}",
+            rpy(&switching)[c],
+            light + 1,
+            rpy(&fixed)[c]
+        );
+    }
+    assert!(switching.master_switches > 0);
+}
+
+#[test]
+fn the_literal_time_index_rule_stalls_and_the_fallbacks_bound_the_lag() {
+    // Eq. 3 with the instantaneous planned velocity, "hold" when no root has the right slope,
+    // and a nominal advance only when the master is exactly still (as at the start, where a
+    // literal hold would never start): the index stalls at the master's velocity reversals.
+    let literal = scenario(&format!(
+        "{MODEL}[controller]\nmaster_velocity = \"planned_instant\"\ncatch_up_gain_per_s = 0.0\n\
+         [controller.time_index]\nflat_velocity_m_s = 0.0\nno_root_fallback = \"hold\"\nflat_fallback = \"nominal\"\n"
+    ));
+    let stalled = run(&literal, ControllerKind::Fixed(0));
+    let bounded = run(&scenario(MODEL), ControllerKind::Fixed(0));
+    println!(
+        "literal: lag {} s, fallbacks {:?}; default: lag {} s, fallbacks {:?}",
+        stalled.max_time_index_lag_s,
+        stalled.fallbacks,
+        bounded.max_time_index_lag_s,
+        bounded.fallbacks
+    );
+    assert!(stalled.max_time_index_lag_s > 0.5);
+    assert!(stalled.fallbacks.no_root > 0);
+    assert!(bounded.max_time_index_lag_s < 0.05);
+    assert!(bounded.fallbacks.flat > 0);
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let s = scenario(&format!("{MODEL}[servo]\nforce_limit_n = 600.0\n"));
+    let mut a = run(&s, ControllerKind::Switching);
+    let mut b = run(&s, ControllerKind::Switching);
+    // Wall-clock timings are the one thing that may differ.
+    a.controller_cycle_ns = Default::default();
+    b.controller_cycle_ns = Default::default();
+    assert_eq!(a, b);
+}
