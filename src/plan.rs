@@ -117,6 +117,11 @@ impl Plan {
         &self.sliders_m[i]
     }
 
+    /// The planned accelerations of axis `i` at every sample (m/s^2).
+    pub fn axis_accels_m_s2(&self, i: usize) -> &[f64] {
+        &self.accels_m_s2[i]
+    }
+
     /// The planned slider positions at sample k (m).
     pub fn sliders_at(&self, k: usize) -> SliderVector {
         let k = k.min(self.len() - 1);

@@ -102,6 +102,18 @@ impl RunObserver for NoObserver {
     }
 }
 
+/// Several observers seeing every cycle, in order.
+pub struct Observers<'a>(pub Vec<&'a mut dyn RunObserver>);
+
+impl RunObserver for Observers<'_> {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String> {
+        for o in self.0.iter_mut() {
+            o.on_cycle(frame)?;
+        }
+        Ok(())
+    }
+}
+
 /// Roll, pitch and yaw values (rad).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Rpy {

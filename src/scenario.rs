@@ -9,10 +9,11 @@ use crate::backend::{BackendError, ServoBackend};
 use crate::cam::{select_method, CamError, MethodDecision};
 use crate::config::{Config, ConfigError};
 use crate::controller::{
-    Controller, ControllerError, ControllerKind, EcamController, EcamOptions,
+    Controller, ControllerError, ControllerKind, EcamController, EcamOptions, GovernedController,
     IndependentController, LoadPredictor,
 };
-use crate::motion::{MotionError, MotionSource, PoseCsv, Sinusoid, SourceKind};
+use crate::motion::ground::ProcessingReport;
+use crate::motion::{Earthquake, MotionError, MotionSource, PoseCsv, Sinusoid, SourceKind};
 use crate::plan::{Plan, PlanError};
 use crate::plant::{ModelPlant, PlantKind};
 use crate::platform::{Platform, AXES};
@@ -57,6 +58,8 @@ pub struct Scenario {
     pub controller: ControllerKind,
     /// The cam method and the numbers that decided it.
     pub cam: MethodDecision,
+    /// For a ground-motion scenario: filters, scale factors and peaks.
+    pub ground_motion: Option<ProcessingReport>,
 }
 
 /// The cam decision in a serialisable form for summaries.
@@ -76,7 +79,7 @@ impl Scenario {
     /// Builds the scenario described by `config` on `platform`.
     pub fn build(config: Config, platform: Platform) -> Result<Self, ScenarioError> {
         let controller = config.controller.validate()?;
-        let source = motion_source(&config, &platform)?;
+        let (source, ground_motion) = motion_source(&config, &platform)?;
         let duration = if config.run.duration_s > 0.0 {
             config.run.duration_s.min(source.duration_s())
         } else {
@@ -95,6 +98,7 @@ impl Scenario {
             plan: Arc::new(plan),
             controller,
             cam,
+            ground_motion,
         })
     }
 
@@ -123,6 +127,13 @@ impl Scenario {
         let c = &self.config.controller;
         Ok(match kind {
             ControllerKind::Independent => Box::new(IndependentController::new(predictor)),
+            ControllerKind::Governed => Box::new(GovernedController::new(
+                predictor,
+                c.governor,
+                self.cam.method,
+                c.window_points,
+                self.force_limits_n(),
+            )?),
             _ => Box::new(EcamController::new(
                 kind,
                 predictor,
@@ -157,13 +168,20 @@ impl Scenario {
     }
 }
 
-fn motion_source(
-    config: &Config,
-    platform: &Platform,
-) -> Result<Box<dyn MotionSource>, ScenarioError> {
+type Source = (Box<dyn MotionSource>, Option<ProcessingReport>);
+
+fn motion_source(config: &Config, platform: &Platform) -> Result<Source, ScenarioError> {
     let m = &config.motion;
     Ok(match m.source {
-        SourceKind::Sinusoid => Box::new(Sinusoid::new(platform.cockpit.home, m.sinusoid.clone())?),
+        SourceKind::Sinusoid => (
+            Box::new(Sinusoid::new(platform.cockpit.home, m.sinusoid.clone())?),
+            None,
+        ),
+        SourceKind::GroundMotion => {
+            let quake = Earthquake::new(platform, &m.ground_motion, config.run.control_period_s)?;
+            let report = quake.report().clone();
+            (Box::new(quake), Some(report))
+        }
         SourceKind::PoseCsv => {
             if m.pose_csv.file.is_empty() {
                 return Err(ConfigError::Invalid {
@@ -172,12 +190,18 @@ fn motion_source(
                 }
                 .into());
             }
-            Box::new(PoseCsv::from_file(&m.pose_csv.file)?)
+            (Box::new(PoseCsv::from_file(&m.pose_csv.file)?), None)
         }
     })
 }
 
-/// The paper's rule on the summed spectrum of the six planned slider positions.
+/// The paper's rule on the summed spectrum of the six planned slider *accelerations*.
+///
+/// The paper applies the rule to the spectrum of the ground motion (its Fig. 13 is of the
+/// acceleration record); and how well a polynomial interpolates N samples is governed by the
+/// curvature of the motion, not its displacement, whose spectrum falls as f^-4 and would call
+/// almost any record smooth (Chi-Chi's planned displacements hold 99 % of their power below
+/// 1.5 Hz, its accelerations below 8 Hz).
 fn choose_cam(config: &Config, plan: &Plan) -> Result<MethodDecision, ScenarioError> {
     let t = plan.period_s();
     let len = plan.len();
@@ -195,7 +219,7 @@ fn choose_cam(config: &Config, plan: &Plan) -> Result<MethodDecision, ScenarioEr
     let mut total: Vec<f64> = Vec::new();
     let mut freqs: Vec<f64> = Vec::new();
     for i in 0..AXES {
-        let psd = welch_psd(plan.axis_positions_m(i), t, seg)
+        let psd = welch_psd(plan.axis_accels_m_s2(i), t, seg)
             .map_err(|e| ScenarioError::Spectrum(e.to_string()))?;
         if total.is_empty() {
             total = vec![0.0; psd.density.len()];

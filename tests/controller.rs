@@ -173,3 +173,29 @@ fn runs_are_deterministic() {
     b.controller_cycle_ns = Default::default();
     assert_eq!(a, b);
 }
+
+#[test]
+fn with_saturation_the_governed_index_beats_all_three() {
+    // The load-governed controller slows the time index before an axis runs out of force, so
+    // every axis stays on the path: lower attitude error than switching, fixed and independent.
+    let s = scenario(&format!("{MODEL}[servo]\nforce_limit_n = 600.0\n"));
+    let governed = run(&s, ControllerKind::Governed);
+    for kind in [
+        ControllerKind::Switching,
+        ControllerKind::Fixed(0),
+        ControllerKind::Independent,
+    ] {
+        let other = run(&s, kind);
+        for c in 0..3 {
+            assert!(
+                rpy(&governed)[c] < rpy(&other)[c],
+                "component {c}: governed {:?} vs {kind:?} {:?}",
+                rpy(&governed),
+                rpy(&other)
+            );
+        }
+        assert!(governed.saturated_fraction < other.saturated_fraction);
+    }
+    // It pays with lag, which it recovers: bounded well below a second here.
+    assert!(governed.max_time_index_lag_s < 0.2);
+}

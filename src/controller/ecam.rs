@@ -7,13 +7,13 @@
 //! profile at `t_hat` (Eq. 7, 12). The time index is a virtual clock that can lag wall-clock
 //! time, never lead it, and never runs backwards, so a master switch is bumpless.
 
+use super::cams::CamSet;
 use super::master::MasterSelector;
 use super::predict::{normalised, LoadPredictor};
 use super::{Controller, ControllerError, ControllerKind, CycleReport, VelocityEstimate};
 use crate::backend::{AxisCommands, AxisStates};
 use crate::cam::{
-    predict_master_position_m, solve_time_index, CamMethod, CamProfile, CamWindow, Profile,
-    SolveOptions, TimeIndexQuery,
+    predict_master_position_m, solve_time_index, CamMethod, SolveOptions, TimeIndexQuery,
 };
 use crate::platform::AXES;
 use crate::servo::AxisCommand;
@@ -54,8 +54,7 @@ pub struct EcamController {
     master: Master,
     options: EcamOptions,
     force_limits_n: [f64; AXES],
-    profiles: Vec<Profile>,
-    window_start: Option<usize>,
+    cams: CamSet,
     time_index_s: f64,
 }
 
@@ -74,60 +73,16 @@ impl EcamController {
                 options.min_dwell_s,
             )),
         };
-        let plan = predictor.plan();
-        let n = options.window_points.min(plan.len()).max(2);
-        let mut profiles = Vec::with_capacity(AXES);
-        for i in 0..AXES {
-            let values = plan.axis_positions_m(i);
-            let window = CamWindow::new(0.0, plan.period_s(), &values[..n.min(values.len())])
-                .map_err(|source| ControllerError::Cam { t_s: 0.0, source })?;
-            profiles.push(
-                Profile::with_capacity(options.method, &window, n)
-                    .map_err(|source| ControllerError::Cam { t_s: 0.0, source })?,
-            );
-        }
+        let cams = CamSet::new(predictor.plan(), options.method, options.window_points)?;
         Ok(Self {
             kind,
             predictor,
             master,
-            options: EcamOptions {
-                window_points: n,
-                ..options
-            },
+            options,
             force_limits_n,
-            profiles,
-            window_start: None,
+            cams,
             time_index_s: 0.0,
         })
-    }
-
-    /// Refits the six profiles to the window that starts at or before the time index.
-    fn refit(&mut self) -> Result<(), ControllerError> {
-        let plan = self.predictor.plan();
-        let t = plan.period_s();
-        let n = self.options.window_points;
-        let last_start = plan.len().saturating_sub(n);
-        let start = ((self.time_index_s / t + 1e-9).floor() as usize).min(last_start);
-        if self.window_start == Some(start) {
-            return Ok(());
-        }
-        for (i, profile) in self.profiles.iter_mut().enumerate() {
-            let values = &plan.axis_positions_m(i)[start..start + n];
-            let window = CamWindow::new(start as f64 * t, t, values).map_err(|source| {
-                ControllerError::Cam {
-                    t_s: self.time_index_s,
-                    source,
-                }
-            })?;
-            profile
-                .rebuild(self.options.method, &window)
-                .map_err(|source| ControllerError::Cam {
-                    t_s: self.time_index_s,
-                    source,
-                })?;
-        }
-        self.window_start = Some(start);
-        Ok(())
     }
 }
 
@@ -156,17 +111,15 @@ impl Controller for EcamController {
             Master::Switching(sel) => sel.update(k as f64 * plan_t, &norm, &loads),
         };
 
-        self.refit()?;
-        let window_end =
-            (self.window_start.unwrap_or(0) + self.options.window_points - 1) as f64 * plan_t;
+        self.cams.follow(self.predictor.plan(), t_lo)?;
+        let window_end = self.cams.window_end_s(self.predictor.plan());
         let t_hi = wall_next.min(window_end).min(plan_end);
 
         let (t_hat, outcome) = if t_hi > t_lo {
             let v_plan = match self.options.master_velocity {
                 VelocityEstimate::PlannedMean => {
                     let ahead = (t_lo + plan_t).min(plan_end);
-                    let profile = &self.profiles[master];
-                    (profile.eval(ahead) - profile.eval(t_lo)) / plan_t
+                    (self.cams.eval(master, ahead) - self.cams.eval(master, t_lo)) / plan_t
                 }
                 VelocityEstimate::PlannedInstant => self.predictor.plan().axis_at(master, t_lo).1,
             };
@@ -179,8 +132,7 @@ impl Controller for EcamController {
                 t_lo_s: t_lo,
                 t_hi_s: t_hi,
             };
-            let profile = &self.profiles[master];
-            let ti = solve_time_index(profile, &query, &self.options.solve)
+            let ti = solve_time_index(self.cams.profile(master), &query, &self.options.solve)
                 .map_err(|source| ControllerError::Cam { t_s: t_lo, source })?;
             (ti.t_s.clamp(t_lo, t_hi), Some(ti.outcome))
         } else {
@@ -192,7 +144,7 @@ impl Controller for EcamController {
         for (i, cmd) in commands.iter_mut().enumerate() {
             let (_, v_plan, _) = self.predictor.plan().axis_at(i, t_hat);
             *cmd = AxisCommand {
-                position_m: self.profiles[i].eval(t_hat),
+                position_m: self.cams.eval(i, t_hat),
                 velocity_m_s: v_plan * rate,
                 force_n: loads[i],
             };

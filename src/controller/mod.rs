@@ -5,7 +5,9 @@
 //! (k+1)T. It talks only in [`AxisState`]s and [`AxisCommand`]s, so the same code drives the
 //! model plant, the rapier plant or real drives.
 
+mod cams;
 mod ecam;
+mod governed;
 mod independent;
 mod master;
 mod predict;
@@ -13,6 +15,7 @@ mod predict;
 use serde::{Deserialize, Serialize};
 
 pub use ecam::{EcamController, EcamOptions};
+pub use governed::{max_rate_for_loads, GovernedController, GovernorSettings};
 pub use independent::IndependentController;
 pub use master::{MasterSelector, MasterSwitch};
 pub use predict::LoadPredictor;
@@ -38,6 +41,9 @@ pub enum ControllerKind {
     Fixed(usize),
     /// Each axis follows its own plan by wall-clock time; no ECAM.
     Independent,
+    /// The time index is the master, slowed ahead of time so no axis exceeds its force limit
+    /// (not in the paper; see [`GovernedController`]).
+    Governed,
 }
 
 impl ControllerKind {
@@ -58,6 +64,7 @@ impl ControllerKind {
         match text.trim() {
             "switching" => Ok(Self::Switching),
             "independent" => Ok(Self::Independent),
+            "governed" => Ok(Self::Governed),
             "fixed" => Ok(Self::Fixed(axis(default_fixed)?)),
             t => match t.strip_prefix("fixed:") {
                 Some(n) => {
@@ -67,7 +74,7 @@ impl ControllerKind {
                     Ok(Self::Fixed(axis(n)?))
                 }
                 None => Err(bad(format!(
-                    "`{t}` is not one of switching, fixed, fixed:i, independent"
+                    "`{t}` is not one of switching, fixed, fixed:i, independent, governed"
                 ))),
             },
         }
@@ -79,6 +86,7 @@ impl ControllerKind {
             Self::Switching => "switching".into(),
             Self::Fixed(i) => format!("fixed:{}", i + 1),
             Self::Independent => "independent".into(),
+            Self::Governed => "governed".into(),
         }
     }
 }
@@ -121,6 +129,8 @@ pub struct ControllerSettings {
     pub max_catch_up: f64,
     /// The time-index solver's fallbacks.
     pub time_index: SolveOptions,
+    /// The load-governed controller.
+    pub governor: GovernorSettings,
 }
 
 impl ControllerSettings {
@@ -157,6 +167,7 @@ impl ControllerSettings {
                 key: "controller.time_index".into(),
                 reason: e.to_string(),
             })?;
+        self.governor.validate()?;
         ControllerKind::parse(&self.kind, self.fixed_master)
     }
 }

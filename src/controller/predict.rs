@@ -5,7 +5,7 @@ use std::sync::Arc;
 use super::ControllerError;
 use crate::config::KinematicsSettings;
 use crate::kinematics::{inverse_unchecked, InverseJacobian, SliderVector};
-use crate::loads::{cockpit_joint_loads, slider_inertia_loads};
+use crate::loads::{cockpit_joint_loads, slider_inertia_loads, CockpitMotion};
 use crate::plan::Plan;
 use crate::platform::{Platform, AXES};
 
@@ -44,6 +44,28 @@ impl LoadPredictor {
         let accels = SliderVector::from_fn(|i, _| self.plan.axis_at(i, t_s).2);
         Ok(cockpit_joint_loads(&self.platform, &j, &motion)
             + slider_inertia_loads(&self.platform, &accels))
+    }
+
+    /// The planned loads at `t_s` split into the static part `g` (the weights held still at the
+    /// planned pose) and the motion part `d`, so that following the plan at `r` times its speed
+    /// (a constant time-scaling rate) needs `g + r^2 d`: every acceleration and every
+    /// velocity-product term of a time-scaled path scales with `r^2`.
+    pub fn static_and_motion_loads_at(
+        &self,
+        t_s: f64,
+    ) -> Result<(SliderVector, SliderVector), ControllerError> {
+        let err = |source| ControllerError::Kinematics { t_s, source };
+        let motion = self.plan.motion_at(t_s);
+        let ik = inverse_unchecked(&self.platform, &motion.pose).map_err(err)?;
+        let j = InverseJacobian::new(&self.platform, &ik)
+            .and_then(|ji| ji.invert(self.max_condition_number))
+            .map_err(err)?;
+        let accels = SliderVector::from_fn(|i, _| self.plan.axis_at(i, t_s).2);
+        let full = cockpit_joint_loads(&self.platform, &j, &motion)
+            + slider_inertia_loads(&self.platform, &accels);
+        let still = cockpit_joint_loads(&self.platform, &j, &CockpitMotion::at_rest(motion.pose))
+            + slider_inertia_loads(&self.platform, &SliderVector::zeros());
+        Ok((still, full - still))
     }
 }
 

@@ -5,8 +5,10 @@
 //!
 //! - [`sinusoid`]: a sum of sinusoids per pose component around the home pose.
 //! - [`pose_csv`]: a CSV of timed poses, interpolated by a natural cubic spline.
-//! - [`ground`]: ground-motion records turned into a shake-table trajectory.
+//! - [`ground`]: ground-motion records turned into a shake-table trajectory, and
+//!   [`earthquake`]: that trajectory replayed as pure translation (the paper's experiment).
 
+pub mod earthquake;
 pub mod ground;
 pub mod pose_csv;
 pub mod sinusoid;
@@ -15,6 +17,7 @@ use serde::Deserialize;
 
 use crate::loads::CockpitMotion;
 
+pub use earthquake::{Earthquake, GroundMotionSettings};
 pub use pose_csv::PoseCsv;
 pub use sinusoid::{Sinusoid, SinusoidComponent, SinusoidSettings};
 
@@ -35,6 +38,8 @@ pub enum SourceKind {
     Sinusoid,
     /// `[motion.pose_csv]`.
     PoseCsv,
+    /// `[motion.ground_motion]`.
+    GroundMotion,
 }
 
 /// The `[motion.pose_csv]` section.
@@ -55,6 +60,8 @@ pub struct MotionSettings {
     pub sinusoid: SinusoidSettings,
     /// Pose-CSV settings.
     pub pose_csv: PoseCsvSettings,
+    /// Ground-motion settings.
+    pub ground_motion: GroundMotionSettings,
 }
 
 /// Errors of motion sources.

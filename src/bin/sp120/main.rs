@@ -1,7 +1,9 @@
 //! `sp120`: the SP-120 testbed's command line.
 
 mod common;
+mod compare;
 mod kin;
+mod regress;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -23,6 +25,10 @@ enum Command {
     Fk(kin::FkArgs),
     /// Run a scenario's closed loop headless and print its summary.
     Run(run::RunArgs),
+    /// Run every controller on one scenario: the paper's Table 3, the rate study, a report.
+    Compare(compare::CompareArgs),
+    /// Rerun a baseline's scenario; fail when an RMS attitude error rose past the tolerance.
+    Regress(regress::RegressArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -31,6 +37,8 @@ fn main() -> std::process::ExitCode {
         Command::Kin(args) => kin::run_kin(&args),
         Command::Fk(args) => kin::run_fk(&args),
         Command::Run(args) => run::run(&args),
+        Command::Compare(args) => compare::run(&args),
+        Command::Regress(args) => regress::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,0 +1,324 @@
+//! `sp120 compare`: every controller on the same scenario, the paper's Table 3, and the
+//! control-rate study; `--report DIR` adds table3.md, summary.json and PNG figures.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use anyhow::Context;
+use clap::Args;
+use serde::Serialize;
+use sp120::controller::ControllerKind;
+use sp120::report::plot::{write_png, LinePlot, Scale, Series, Style};
+use sp120::report::trace::Trace;
+use sp120::run::Observers;
+use sp120::scenario::Scenario;
+use sp120::signal::welch_psd;
+
+use crate::common::{write_atomic, ModelArgs};
+use crate::run::{load_config, run_scenario, Progress, RunReport};
+
+/// Arguments of `sp120 compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The scenario (default: the built-in default scenario).
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Comma-separated controllers: switching, fixed, fixed:i, independent.
+    #[arg(long, default_value = "switching,fixed,independent")]
+    pub controllers: String,
+    /// Comma-separated control rates (Hz) for the rate study; none by default.
+    #[arg(long)]
+    pub rates: Option<String>,
+    /// The plant (default: the scenario's).
+    #[arg(long)]
+    pub plant: Option<String>,
+    /// Run length in seconds (default: the scenario's).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Write table3.md, summary.json and PNG plots into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// Everything `compare` measured.
+#[derive(Debug, Serialize)]
+pub struct CompareReport {
+    /// One run per controller at the scenario's rate.
+    pub runs: Vec<RunReport>,
+    /// RMS switching / RMS fixed for roll, pitch, yaw, when both ran.
+    pub switching_over_fixed: Option<[f64; 3]>,
+    /// The paper's Table 3 ratios (0.49, 0.58, 0.35).
+    pub paper_switching_over_fixed: [f64; 3],
+    /// The rate study: runs at each rate.
+    pub rates: Vec<RunReport>,
+    /// The ground-motion processing, if the scenario has one.
+    pub ground_motion: Option<sp120::motion::ground::ProcessingReport>,
+}
+
+/// The paper's Table 3 (rad): conventional (fixed master) and master switching.
+const PAPER_FIXED: [f64; 3] = [0.0015150, 0.003427, 0.0004285];
+const PAPER_SWITCHING: [f64; 3] = [0.0007445, 0.001988, 0.0001499];
+
+fn parse_controllers(text: &str, default_fixed: usize) -> anyhow::Result<Vec<ControllerKind>> {
+    text.split(',')
+        .map(|c| Ok(ControllerKind::parse(c, default_fixed)?))
+        .collect()
+}
+
+fn build(args: &CompareArgs, rate_hz: Option<f64>) -> anyhow::Result<Scenario> {
+    use toml::Value::{Float, String as Text};
+    let mut o = Vec::new();
+    if let Some(p) = &args.plant {
+        o.push(("plant.kind", Text(p.clone())));
+    }
+    if let Some(d) = args.duration {
+        anyhow::ensure!(d.is_finite() && d > 0.0, "--duration must be positive");
+        o.push(("run.duration_s", Float(d)));
+    }
+    if let Some(r) = rate_hz {
+        anyhow::ensure!(
+            r.is_finite() && r > 0.0,
+            "--rates must be positive numbers of Hz"
+        );
+        o.push(("run.control_period_s", Float(1.0 / r)));
+    }
+    let config = load_config(&args.model, args.scenario.as_deref(), &o)?;
+    let platform = args.model.platform(&config)?;
+    Ok(Scenario::build(config, platform)?)
+}
+
+fn rms(r: &RunReport) -> [f64; 3] {
+    let a = r.summary.rms_attitude_error_rad;
+    [a.roll, a.pitch, a.yaw]
+}
+
+pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
+    let scenario = build(args, None)?;
+    let kinds = parse_controllers(&args.controllers, scenario.config.controller.fixed_master)?;
+    let stop = AtomicBool::new(false);
+    let mut runs = Vec::new();
+    let mut traces = Vec::new();
+    for &kind in &kinds {
+        let mut progress = Progress::new(scenario.plan.len() - 1, &kind.label());
+        let mut trace = Trace::new(1, scenario.plan.period_s());
+        let report = run_scenario(
+            &scenario,
+            kind,
+            &mut Observers(vec![&mut progress, &mut trace]),
+            &stop,
+        );
+        progress.finish();
+        runs.push(report.with_context(|| format!("controller {}", kind.label()))?);
+        traces.push((kind, trace));
+    }
+    let ratio = ratio_of(&kinds, &runs);
+
+    let mut rate_runs = Vec::new();
+    if let Some(rates) = &args.rates {
+        for r in rates.split(',') {
+            let hz: f64 = r
+                .trim()
+                .parse()
+                .with_context(|| format!("--rates: `{r}` is not a number"))?;
+            let s = build(args, Some(hz))?;
+            for &kind in &kinds {
+                let mut progress =
+                    Progress::new(s.plan.len() - 1, &format!("{} {hz} Hz", kind.label()));
+                let report = run_scenario(&s, kind, &mut progress, &stop);
+                progress.finish();
+                rate_runs.push(report.with_context(|| format!("{} at {hz} Hz", kind.label()))?);
+            }
+        }
+    }
+    let out = CompareReport {
+        runs,
+        switching_over_fixed: ratio,
+        paper_switching_over_fixed: std::array::from_fn(|c| PAPER_SWITCHING[c] / PAPER_FIXED[c]),
+        rates: rate_runs,
+        ground_motion: scenario.ground_motion.clone(),
+    };
+    let table = table3(&out);
+    print!("{table}");
+    if let Some(dir) = &args.report {
+        write_report(dir, &out, &table, &traces, &scenario)?;
+        println!("report written to {}", dir.display());
+    }
+    Ok(())
+}
+
+fn ratio_of(kinds: &[ControllerKind], runs: &[RunReport]) -> Option<[f64; 3]> {
+    let sw = kinds.iter().position(|k| *k == ControllerKind::Switching)?;
+    let fx = kinds
+        .iter()
+        .position(|k| matches!(k, ControllerKind::Fixed(_)))?;
+    let (a, b) = (rms(&runs[sw]), rms(&runs[fx]));
+    Some(std::array::from_fn(|c| a[c] / b[c]))
+}
+
+/// Table 3 and the rest as Markdown.
+fn table3(r: &CompareReport) -> String {
+    let mut s = String::new();
+    let first = &r.runs[0];
+    let _ = writeln!(
+        s,
+        "Scenario {} on the {} plant at {} Hz, cam {:?} (content {:.2} Hz vs threshold {:.2} Hz)\n",
+        first.scenario,
+        first.summary.backend,
+        (1.0 / first.summary.control_period_s).round(),
+        first.cam.method,
+        first.cam.content_hz,
+        first.cam.threshold_hz
+    );
+    let _ = writeln!(s, "| controller | RMS roll (rad) | RMS pitch (rad) | RMS yaw (rad) | max roll | max pitch | max yaw | max lag (s) | saturated | switches | fallbacks (no root / still) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for run in &r.runs {
+        let m = &run.summary;
+        let (a, x) = (m.rms_attitude_error_rad, m.max_attitude_error_rad);
+        let _ = writeln!(
+            s,
+            "| {} | {:.4e} | {:.4e} | {:.4e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} % | {} | {} / {} |",
+            m.controller, a.roll, a.pitch, a.yaw, x.roll, x.pitch, x.yaw,
+            m.max_time_index_lag_s, 100.0 * m.saturated_fraction, m.master_switches,
+            m.fallbacks.no_root, m.fallbacks.flat
+        );
+    }
+    let _ = writeln!(
+        s,
+        "| paper: conventional | {:.4e} | {:.4e} | {:.4e} | | | | | | | |",
+        PAPER_FIXED[0], PAPER_FIXED[1], PAPER_FIXED[2]
+    );
+    let _ = writeln!(
+        s,
+        "| paper: master switching | {:.4e} | {:.4e} | {:.4e} | | | | | | | |",
+        PAPER_SWITCHING[0], PAPER_SWITCHING[1], PAPER_SWITCHING[2]
+    );
+    if let Some(q) = r.switching_over_fixed {
+        let p = r.paper_switching_over_fixed;
+        let _ = writeln!(
+            s,
+            "\nswitching / fixed RMS: roll {:.3}, pitch {:.3}, yaw {:.3} (paper: {:.2}, {:.2}, {:.2})",
+            q[0], q[1], q[2], p[0], p[1], p[2]
+        );
+    }
+    if !r.rates.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n| rate (Hz) | controller | RMS roll | RMS pitch | RMS yaw | saturated |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        for run in &r.rates {
+            let m = &run.summary;
+            let a = m.rms_attitude_error_rad;
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.4e} | {:.4e} | {:.4e} | {:.2} % |",
+                (1.0 / m.control_period_s).round(),
+                m.controller,
+                a.roll,
+                a.pitch,
+                a.yaw,
+                100.0 * m.saturated_fraction
+            );
+        }
+    }
+    if let Some(g) = &r.ground_motion {
+        let _ = writeln!(
+            s,
+            "\nground motion: scale {:.4} ({:?}; length {:.4}, time {:.4}), high-pass {} Hz, {:.1} s",
+            g.scale_factor, g.scaling, g.length_scale, g.time_scale, g.highpass_corner_hz, g.duration_s
+        );
+    }
+    s
+}
+
+fn write_report(
+    dir: &Path,
+    r: &CompareReport,
+    table: &str,
+    traces: &[(ControllerKind, Trace)],
+    scenario: &Scenario,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_atomic(&dir.join("table3.md"), table.as_bytes())?;
+    write_atomic(
+        &dir.join("summary.json"),
+        serde_json::to_string_pretty(r)?.as_bytes(),
+    )?;
+    for (c, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
+        let mut plot = LinePlot::new(
+            format!("{name} error, actual minus planned (Figs. 14-16)"),
+            "time (s)",
+            format!("{name} error (rad)"),
+        );
+        for (kind, trace) in traces {
+            plot = plot.series(Series::line(kind.label(), trace.attitude_series(c)));
+        }
+        write_png(&plot, &dir.join(format!("{name}_error.png")))?;
+    }
+    // Fig. 13: the power spectrum of the planned cockpit acceleration per axis.
+    let plan = &scenario.plan;
+    let t = plan.period_s();
+    let seg = ((plan.len().min(2048)) / 2) * 2;
+    if seg >= 4 {
+        let mut plot = LinePlot::new(
+            "Power spectral density of the planned acceleration (Fig. 13)",
+            "frequency (Hz)",
+            "PSD ((m/s^2)^2/Hz)",
+        )
+        .y_scale(Scale::Log10);
+        for (axis, name) in ["X", "Y", "Z"].iter().enumerate() {
+            let accel: Vec<f64> = (0..plan.len())
+                .map(|k| plan.motion(k).accel_base[axis])
+                .collect();
+            if accel.iter().all(|a| a.abs() < 1e-12) {
+                continue;
+            }
+            let psd = welch_psd(&accel, t, seg)?;
+            let points: Vec<(f64, f64)> = psd
+                .frequencies_hz()
+                .into_iter()
+                .zip(psd.density.iter().copied())
+                .filter(|(f, d)| *f > 0.0 && *d > 0.0)
+                .collect();
+            plot = plot.series(Series::line(*name, points));
+        }
+        write_png(&plot, &dir.join("spectrum.png"))?;
+    }
+    if !r.rates.is_empty() {
+        for (c, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
+            let mut plot = LinePlot::new(
+                format!("RMS {name} error vs control rate"),
+                "control rate (Hz)",
+                format!("RMS {name} error (rad)"),
+            )
+            .x_scale(Scale::Log10)
+            .y_scale(Scale::Log10);
+            let mut labels: Vec<String> = r
+                .rates
+                .iter()
+                .map(|x| x.summary.controller.clone())
+                .collect();
+            labels.dedup();
+            labels.sort();
+            labels.dedup();
+            for label in labels {
+                let pts: Vec<(f64, f64)> = r
+                    .rates
+                    .iter()
+                    .filter(|x| x.summary.controller == label)
+                    .map(|x| (1.0 / x.summary.control_period_s, rms(x)[c]))
+                    .collect();
+                plot = plot.series(Series {
+                    name: label,
+                    points: pts,
+                    style: Style::LineAndPoints,
+                });
+            }
+            write_png(&plot, &dir.join(format!("rate_{name}.png")))?;
+        }
+    }
+    Ok(())
+}
