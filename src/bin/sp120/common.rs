@@ -8,7 +8,7 @@ use sp120::config::Config;
 use sp120::platform::Platform;
 
 /// Which model files to use.
-#[derive(Debug, Args, Clone)]
+#[derive(Debug, Args, Clone, Default)]
 pub struct ModelArgs {
     /// The platform URDF (default: the shipped urdf/sp120.urdf, built in).
     #[arg(long, value_name = "FILE")]

@@ -13,16 +13,16 @@ use sp120::scenario::{CamReport, Scenario};
 
 use crate::common::{write_atomic, ModelArgs};
 
-/// The scenario `sp120 run` uses when none is given.
-pub const DEFAULT_SCENARIO: &str = include_str!("../../../assets/scenarios/sinusoid.toml");
+/// The scenario `sp120 run` uses when none is given: the paper's experiment.
+pub const DEFAULT_SCENARIO: &str = include_str!("../../../assets/scenarios/chichi.toml");
 /// Its name in messages.
-pub const DEFAULT_SCENARIO_NAME: &str = "assets/scenarios/sinusoid.toml (built in)";
+pub const DEFAULT_SCENARIO_NAME: &str = "assets/scenarios/chichi.toml (built in)";
 
 /// Arguments of `sp120 run`.
-#[derive(Debug, Args)]
+#[derive(Debug, Args, Default)]
 pub struct RunArgs {
     /// The scenario: a TOML overlay on assets/sp120.toml (default: the built-in
-    /// assets/scenarios/sinusoid.toml).
+    /// assets/scenarios/chichi.toml, which reads its records from assets/ground_motions/).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// switching, fixed, fixed:i (i = 1..6) or independent (default: the scenario's).

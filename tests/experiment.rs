@@ -1,0 +1,147 @@
+//! The paper's experiment (Section 5): Chi-Chi replayed as pure translation.
+//!
+//! The shorter cut used here is the first 45 s of `assets/scenarios/chichi.toml` on the model
+//! plant: it holds the strong motion (5-95 % of the energy arrives between 28 and 52 s) and both
+//! saturation bursts (37 s and 42 s), and runs in about a second per controller.
+
+use std::process::Command;
+use std::sync::atomic::AtomicBool;
+
+use sp120::config::Config;
+use sp120::controller::ControllerKind;
+use sp120::platform::Platform;
+use sp120::run::{run_closed_loop, NoObserver, RunSummary};
+use sp120::scenario::Scenario;
+
+const CHICHI: &str = include_str!("../assets/scenarios/chichi.toml");
+const CUT: &str = "[run]\nduration_s = 45.0\n[plant]\nkind = \"model\"\n";
+
+fn chichi() -> Scenario {
+    let config = Config::from_overlay_texts(&[("chichi.toml", CHICHI), ("the 45 s cut", CUT)])
+        .expect("config");
+    let platform = Platform::shipped(&config.platform).expect("platform");
+    Scenario::build(config, platform).expect("scenario")
+}
+
+fn run(s: &Scenario, kind: ControllerKind) -> RunSummary {
+    let mut c = s.controller(kind).unwrap();
+    let mut b = s.backend().unwrap();
+    run_closed_loop(
+        &s.platform,
+        &s.config.kinematics,
+        &s.plan,
+        b.as_mut(),
+        c.as_mut(),
+        &mut NoObserver,
+        &AtomicBool::new(false),
+    )
+    .unwrap()
+    .summary
+}
+
+fn rms(s: &RunSummary) -> [f64; 3] {
+    let a = s.rms_attitude_error_rad;
+    [a.roll, a.pitch, a.yaw]
+}
+
+#[test]
+fn the_paper_picks_piecewise_linear_for_chichi_at_100_hz() {
+    let s = chichi();
+    assert_eq!(s.cam.method, sp120::cam::CamMethod::PiecewiseLinear);
+    assert!(s.cam.occupied_bandwidth_hz > s.cam.threshold_hz);
+    assert!((s.cam.threshold_hz - 5.0).abs() < 1e-12);
+    let g = s.ground_motion.as_ref().unwrap();
+    // The scale keeps every slider 5 cm inside its switches; the record needs less than 1.
+    assert!(
+        g.scale_factor > 0.5 && g.scale_factor < 1.0,
+        "{}",
+        g.scale_factor
+    );
+    // Pure translation: the plan has no attitude at all.
+    for k in 0..s.plan.len() {
+        assert_eq!(s.plan.motion(k).pose.angles.to_array(), [0.0; 3]);
+    }
+}
+
+#[test]
+fn master_switching_lowers_the_attitude_error_against_fixed_master() {
+    let s = chichi();
+    let switching = run(&s, ControllerKind::Switching);
+    let fixed = run(
+        &s,
+        ControllerKind::Fixed(s.config.controller.fixed_master - 1),
+    );
+    let independent = run(&s, ControllerKind::Independent);
+    let ratio: Vec<f64> = (0..3)
+        .map(|c| rms(&switching)[c] / rms(&fixed)[c])
+        .collect();
+    println!(
+        "switching {:?} fixed {:?} independent {:?} ratios {ratio:?} (paper 0.49, 0.58, 0.35)",
+        rms(&switching),
+        rms(&fixed),
+        rms(&independent)
+    );
+    assert!(
+        switching.saturated_fraction > 0.0,
+        "the scenario must saturate"
+    );
+    for (c, r) in ratio.iter().enumerate() {
+        assert!(*r < 1.0, "component {c}: switching/fixed = {r}");
+    }
+    // The other baseline the paper did not run: on this plant independent tracking is worse.
+    for c in 0..3 {
+        assert!(rms(&switching)[c] < rms(&independent)[c]);
+    }
+}
+
+#[test]
+fn regress_passes_on_its_own_baseline_and_names_a_regressed_metric() {
+    let bin = env!("CARGO_BIN_EXE_sp120");
+    let dir = std::env::temp_dir().join(format!("sp120-regress-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cut = dir.join("cut.toml");
+    std::fs::write(&cut, "[plant]\nkind = \"model\"\n").unwrap();
+    let baseline = dir.join("baseline.json");
+    let cargo_dir = env!("CARGO_MANIFEST_DIR");
+    let base = |extra: &[&str]| {
+        let mut c = Command::new(bin);
+        c.current_dir(cargo_dir)
+            .args(["regress", "--baseline"])
+            .arg(&baseline);
+        c.arg("--config").arg(&cut).args(extra);
+        c.output().unwrap()
+    };
+    let out = base(&[
+        "--update",
+        "--scenario",
+        "assets/scenarios/chichi.toml",
+        "--duration",
+        "40",
+        "--controllers",
+        "switching,fixed",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = base(&[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Deterministic: the rerun reproduces every metric to the last digit.
+    assert!(String::from_utf8_lossy(&out.stdout).contains("+0.00 %"));
+    // Pretend the baseline was 10 % better on switching's pitch: now it is a regression.
+    let mut b: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&baseline).unwrap()).unwrap();
+    let v = b["runs"][0]["rms_attitude_error_rad"][1].as_f64().unwrap();
+    b["runs"][0]["rms_attitude_error_rad"][1] = serde_json::json!(v / 1.1);
+    std::fs::write(&baseline, serde_json::to_string(&b).unwrap()).unwrap();
+    let out = base(&[]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("switching: RMS pitch"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
