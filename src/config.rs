@@ -116,6 +116,8 @@ pub struct Config {
     pub servo: crate::servo::ServoParams,
     /// The simulated plant.
     pub plant: crate::plant::PlantSettings,
+    /// Robustness analysis of one slider (Section 4.2).
+    pub robust: crate::robust::RobustSettings,
 }
 
 impl Config {
@@ -191,6 +193,7 @@ impl Config {
         self.controller.validate()?;
         self.servo.validate()?;
         self.plant.model.validate()?;
+        self.robust.validate()?;
         Ok(())
     }
 }

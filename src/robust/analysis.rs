@@ -23,6 +23,7 @@ use super::{check_positive, Result, RobustError};
 
 /// Which structured perturbation `mu` is taken against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum MuStructure {
     /// `Delta = diag(delta_m, delta_c)` on the 2x2 `w -> z` channel of `G1` (Eq. 35): robust
     /// stability. Also gets the exact real-parameter `mu`.
@@ -43,6 +44,7 @@ impl MuStructure {
 
 /// Settings of the frequency sweeps and searches.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct AnalysisOptions {
     /// Frequency grid for norms, `mu` and curves.
     pub grid: FrequencyGrid,

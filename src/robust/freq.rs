@@ -14,6 +14,7 @@ const MAX_POINTS: usize = 1_000_000;
 /// A logarithmically spaced frequency grid, `points` values from `omega_min_rad_s` to
 /// `omega_max_rad_s` inclusive, spaced like MATLAB's `logspace`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FrequencyGrid {
     /// Lowest frequency \[rad/s\], > 0.
     pub omega_min_rad_s: f64,

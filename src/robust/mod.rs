@@ -25,6 +25,8 @@
 //! - [`verify`](mod@verify): the Fig. 17 procedure: does a gain keep `sup mu < 1`, and which is the
 //!   largest gain that does.
 //! - [`paper`]: the paper's published numbers, as reference data for tests and reports.
+//! - [`settings`]: [`RobustSettings`], the `[robust]` section of `assets/sp120.toml`, and
+//!   [`fold_servo`], the `[servo]` section written as Eq. 34a.
 //!
 //! ## What reproduces the paper, and what does not
 //!
@@ -58,6 +60,7 @@ pub mod model;
 pub mod mu;
 pub mod paper;
 pub mod params;
+pub mod settings;
 pub mod verify;
 
 #[cfg(test)]
@@ -75,6 +78,7 @@ pub use mu::{
     mu_complex_scalar, mu_lower_power_iteration, mu_real_two_scalar, mu_upper_dscaling, MuBounds,
 };
 pub use params::RobustParams;
+pub use settings::{fold_servo, RobustSettings, VerifyServo, VerifySettings};
 pub use verify::{verify, Verification};
 
 /// Everything that can go wrong in this module. Parameters are named by their field.

@@ -11,6 +11,7 @@ use super::{check_finite, check_positive, Result, RobustError};
 /// The paper calls `K_c` and `K_n` "AC servo-motor constants" with the machine constant `K_f`
 /// (Eq. 31) folded in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RobustParams {
     /// Servo force constant `K_c` \[N/V\] (the paper: 0.0529).
     pub k_c_n_per_v: f64,
