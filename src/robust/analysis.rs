@@ -159,6 +159,8 @@ pub struct GainReport {
     /// up to `m_high_search_limit_kg`, or is already >= 1 at `m_H = 1.01 m_L` (see
     /// [`critical_m_high_kg`] for which).
     pub critical_m_high_kg: Option<f64>,
+    /// How the Table 2 search ended: the crossing, or where it gave up.
+    pub critical_m_high_search: Crossing,
 }
 
 /// Nominal damping ratio `(c_bar + K_c K_n) / (2 sqrt(K_c K_a m_bar))`.
@@ -331,6 +333,7 @@ pub(crate) fn sup_mu_upper(model: &SliderModel, options: &AnalysisOptions) -> Re
 
 /// Where a monotone-looking function of one parameter first reaches a level.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "result", content = "value", rename_all = "snake_case")]
 pub enum Crossing {
     /// The level is first reached here (bisection result).
     At(f64),
@@ -440,6 +443,7 @@ pub fn analyze_gain(
         options.refine_peaks,
     )?;
     let mu = sup_mu(&model, options)?;
+    let critical = critical_m_high_kg(params, ka_v_per_m, options)?;
     Ok(GainReport {
         ka: ka_v_per_m,
         hinf_norm: hinf.norm,
@@ -453,7 +457,8 @@ pub fn analyze_gain(
         bandwidth_rad_s: bandwidth_rad_s(params, ka_v_per_m)?,
         bandwidth_3db_rad_s: bandwidth_3db_rad_s(params, ka_v_per_m)?,
         damping_ratio: damping_ratio(params, ka_v_per_m)?,
-        critical_m_high_kg: critical_m_high_kg(params, ka_v_per_m, options)?.value(),
+        critical_m_high_kg: critical.value(),
+        critical_m_high_search: critical,
     })
 }
 

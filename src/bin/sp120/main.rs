@@ -2,6 +2,7 @@
 
 mod common;
 mod kin;
+mod robust;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -23,6 +24,8 @@ enum Command {
     Fk(kin::FkArgs),
     /// Run a scenario's closed loop headless and print its summary.
     Run(run::RunArgs),
+    /// Robustness of one slider (Section 4.2): Tables 1-2 beside the paper, Figs. 10-11, Fig. 17.
+    Robust(robust::RobustArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -31,6 +34,10 @@ fn main() -> std::process::ExitCode {
         Command::Kin(args) => kin::run_kin(&args),
         Command::Fk(args) => kin::run_fk(&args),
         Command::Run(args) => run::run(&args),
+        Command::Robust(args) => match robust::run(&args) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
