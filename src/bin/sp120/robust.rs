@@ -25,7 +25,7 @@ pub const EXIT_NOT_ROBUST: u8 = 2;
 pub struct RobustArgs {
     /// Proportional gains K_a in V/m, comma-separated (default: [robust.model]
     /// gains_ka_v_per_m; with --verify: the gain of the verified servo).
-    #[arg(long, value_name = "LIST")]
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub ka: Option<String>,
     /// Upper mass bound m_H in kg for Table 1 and --verify (default: [robust.model] m_high_kg).
     #[arg(long, value_name = "KG", allow_negative_numbers = true)]
