@@ -180,15 +180,26 @@ pub fn run(args: &RobustArgs) -> anyhow::Result<ExitCode> {
     if let Some(g) = gains {
         params.gains_ka_v_per_m = g;
     }
+    // One step per gain, one for the damping example, one per figure: three with every gain
+    // and one per gain.
+    let figures = if args.plot.is_some() {
+        params.gains_ka_v_per_m.len() + 3
+    } else {
+        0
+    };
+    let bar = progress(params.gains_ka_v_per_m.len() + 1 + figures, "robust");
     let report = tables(
         &params,
         &settings.analysis,
         &settings.table1_grid,
         settings.target_damping_ratio,
-        args.plot.is_some(),
+        bar.as_ref(),
     )?;
     if let Some(dir) = &args.plot {
-        write_plots(dir, &params, &settings.analysis)?;
+        write_plots(dir, &params, &settings.analysis, bar.as_ref())?;
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -246,12 +257,10 @@ fn tables(
     options: &AnalysisOptions,
     table1_grid: &FrequencyGrid,
     target_damping_ratio: f64,
-    plotting: bool,
+    bar: Option<&ProgressBar>,
 ) -> anyhow::Result<TablesReport> {
     let model = ModelFacts::new(params);
     let table1_omegas = table1_grid.omegas()?;
-    let steps = params.gains_ka_v_per_m.len() + 1 + usize::from(plotting);
-    let bar = progress(steps, "robust");
     let mut gains = Vec::new();
     for &ka in &params.gains_ka_v_per_m {
         let report = analyze_gain(params, ka, options).with_context(|| format!("K_a = {ka}"))?;
@@ -272,7 +281,7 @@ fn tables(
             hinf_norm_table1_grid: table1.value,
             paper,
         });
-        if let Some(b) = &bar {
+        if let Some(b) = bar {
             b.inc(1);
         }
     }
@@ -290,11 +299,8 @@ fn tables(
         paper_ka: example_applies.then_some(paper::EXAMPLE_KA),
         paper_sup_mu: example_applies.then_some(paper::EXAMPLE_SUP_MU),
     };
-    if let Some(b) = &bar {
+    if let Some(b) = bar {
         b.inc(1);
-        if !plotting {
-            b.finish_and_clear();
-        }
     }
     Ok(TablesReport {
         model,
@@ -306,7 +312,12 @@ fn tables(
 
 /// Figs. 10-11 for every gain: sigma_bar of the whole G1 and of the Table 1 channel, mu (upper
 /// bound, one curve per gain), and per gain the mu bounds side by side.
-fn write_plots(dir: &Path, params: &RobustParams, options: &AnalysisOptions) -> anyhow::Result<()> {
+fn write_plots(
+    dir: &Path,
+    params: &RobustParams,
+    options: &AnalysisOptions,
+    bar: Option<&ProgressBar>,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let omegas = options.grid.omegas()?;
     let freq = "frequency w [rad/s]";
@@ -388,6 +399,9 @@ fn write_plots(dir: &Path, params: &RobustParams, options: &AnalysisOptions) -> 
     for (name, plot) in &files {
         let path = dir.join(name);
         write_png(plot, &path).with_context(|| format!("writing {}", path.display()))?;
+        if let Some(b) = bar {
+            b.inc(1);
+        }
     }
     Ok(())
 }
@@ -400,6 +414,15 @@ fn fmt_omega(w: f64) -> String {
     } else {
         format!("{w:.4e}")
     }
+}
+
+/// `x` with three significant digits, as Table 1 prints its bandwidths.
+fn three_significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return x.to_string();
+    }
+    let decimals = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
 }
 
 fn fmt_opt(v: Option<f64>, digits: usize) -> String {
@@ -499,7 +522,7 @@ fn print_tables(r: &TablesReport, table1_grid: &FrequencyGrid, plot_dir: Option<
             g.ka,
             g.bandwidth_rad_s,
             paper(row, |p| p.bandwidth_rad_s)
-                .map(|b| b.to_string())
+                .map(three_significant)
                 .unwrap_or_else(|| "-".into()),
             g.bandwidth_3db_rad_s,
             g.damping_ratio
