@@ -4,6 +4,7 @@ mod common;
 mod compare;
 mod kin;
 mod regress;
+mod robust;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,8 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Rerun a baseline's scenario; fail when an RMS attitude error rose past the tolerance.
     Regress(regress::RegressArgs),
+    /// Robustness of one slider (Section 4.2): Tables 1-2 beside the paper, Figs. 10-11, Fig. 17.
+    Robust(robust::RobustArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -43,6 +46,10 @@ fn main() -> std::process::ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Regress(args) => regress::run(&args),
+        Command::Robust(args) => match robust::run(&args) {
+            Ok(code) => return code,
+            Err(e) => Err(e),
+        },
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
