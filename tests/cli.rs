@@ -91,5 +91,16 @@ fn bad_input_exits_non_zero_with_a_clear_message() {
         ],
         "bad.urdf",
     );
+    let bad_record = dir.join("bad.csv");
+    std::fs::write(&bad_record, "time_s,accel_g\n0,0.1\n0.005,nan\n").unwrap();
+    let bad_record_s = bad_record.to_str().unwrap();
+    fails_with(
+        &["run", "--ground-motion", bad_record_s, "--plant", "model"],
+        &format!("{bad_record_s}:3"),
+    );
+    fails_with(
+        &["run", "--ground-motion", "a.csv,b.csv,c.csv,d.csv"],
+        "one to three",
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

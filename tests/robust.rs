@@ -1,6 +1,5 @@
 //! Integration tests of `sp120::robust` (Section 4.2 of Chang et al. 2006): the paper's Tables 1-2,
-//! the damping-ratio example, independent references, and the Figs. 10-11 plots. The unit tests in
-//! `src/robust/tests.rs` make the same checks from inside the crate.
+//! the damping-ratio example, independent references, and the Figs. 10-11 plots.
 
 use nalgebra::DMatrix;
 use sp120::report::plot::{write_png, LinePlot, Scale, Series};

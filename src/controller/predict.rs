@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use super::ControllerError;
 use crate::config::KinematicsSettings;
-use crate::kinematics::{inverse_unchecked, InverseJacobian, SliderVector};
+use crate::kinematics::{inverse_unchecked, InverseJacobian, Jacobian, SliderVector};
 use crate::loads::{cockpit_joint_loads, slider_inertia_loads, CockpitMotion};
 use crate::plan::Plan;
 use crate::platform::{Platform, AXES};
@@ -33,8 +33,8 @@ impl LoadPredictor {
         &self.plan
     }
 
-    /// The planned loads at time index `t_s` (N).
-    pub fn loads_at(&self, t_s: f64) -> Result<SliderVector, ControllerError> {
+    /// The planned motion at `t_s`, its Jacobian and the planned slider accelerations.
+    fn at(&self, t_s: f64) -> Result<(CockpitMotion, Jacobian, SliderVector), ControllerError> {
         let err = |source| ControllerError::Kinematics { t_s, source };
         let motion = self.plan.motion_at(t_s);
         let ik = inverse_unchecked(&self.platform, &motion.pose).map_err(err)?;
@@ -42,6 +42,12 @@ impl LoadPredictor {
             .and_then(|ji| ji.invert(self.max_condition_number))
             .map_err(err)?;
         let accels = SliderVector::from_fn(|i, _| self.plan.axis_at(i, t_s).2);
+        Ok((motion, j, accels))
+    }
+
+    /// The planned loads at time index `t_s` (N).
+    pub fn loads_at(&self, t_s: f64) -> Result<SliderVector, ControllerError> {
+        let (motion, j, accels) = self.at(t_s)?;
         Ok(cockpit_joint_loads(&self.platform, &j, &motion)
             + slider_inertia_loads(&self.platform, &accels))
     }
@@ -54,13 +60,7 @@ impl LoadPredictor {
         &self,
         t_s: f64,
     ) -> Result<(SliderVector, SliderVector), ControllerError> {
-        let err = |source| ControllerError::Kinematics { t_s, source };
-        let motion = self.plan.motion_at(t_s);
-        let ik = inverse_unchecked(&self.platform, &motion.pose).map_err(err)?;
-        let j = InverseJacobian::new(&self.platform, &ik)
-            .and_then(|ji| ji.invert(self.max_condition_number))
-            .map_err(err)?;
-        let accels = SliderVector::from_fn(|i, _| self.plan.axis_at(i, t_s).2);
+        let (motion, j, accels) = self.at(t_s)?;
         let full = cockpit_joint_loads(&self.platform, &j, &motion)
             + slider_inertia_loads(&self.platform, &accels);
         let still = cockpit_joint_loads(&self.platform, &j, &CockpitMotion::at_rest(motion.pose))

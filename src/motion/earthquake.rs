@@ -78,9 +78,18 @@ impl Earthquake {
         settings: &GroundMotionSettings,
         control_period_s: f64,
     ) -> Result<Self, MotionError> {
-        let ground = |e: GroundMotionError| MotionError::Setting {
-            key: "motion.ground_motion".into(),
-            reason: e.to_string(),
+        let ground = |e: GroundMotionError| {
+            // The cause (an I/O error, a bad line) is part of the message users need.
+            let mut reason = e.to_string();
+            let mut cause = std::error::Error::source(&e);
+            while let Some(c) = cause {
+                reason = format!("{reason}: {c}");
+                cause = c.source();
+            }
+            MotionError::Setting {
+                key: "motion.ground_motion".into(),
+                reason,
+            }
         };
         let motion = GroundMotion::load(&settings.paths()).map_err(ground)?;
         let options = GroundMotionOptions {

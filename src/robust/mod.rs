@@ -63,9 +63,6 @@ pub mod params;
 pub mod settings;
 pub mod verify;
 
-#[cfg(test)]
-mod tests;
-
 pub use analysis::{
     analyze, analyze_gain, bandwidth_3db_rad_s, bandwidth_rad_s, critical_m_high_kg, damping_ratio,
     gain_for_damping_ratio, mu_curve, sigma_curve, sup_mu, AnalysisOptions, Crossing, GainReport,

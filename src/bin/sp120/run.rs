@@ -34,6 +34,10 @@ pub struct RunArgs {
     /// Run length in seconds (default: the scenario's).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Replay ground-motion records instead of the scenario's motion: one to three files (CSV
+    /// `time_s,accel_g` or PEER `.AT2`) for the platform's X, Y and Z axes, comma-separated.
+    #[arg(long, value_name = "FILE[,FILE[,FILE]]")]
+    pub ground_motion: Option<String>,
     /// Control rate in Hz (default: the scenario's, 100 Hz).
     #[arg(long)]
     pub rate: Option<f64>,
@@ -127,6 +131,24 @@ pub fn overrides(args: &RunArgs) -> anyhow::Result<Vec<(&'static str, toml::Valu
             "--rate must be a positive number of Hz"
         );
         o.push(("run.control_period_s", Float(1.0 / r)));
+    }
+    if let Some(files) = &args.ground_motion {
+        let files: Vec<&str> = files.split(',').map(str::trim).collect();
+        anyhow::ensure!(
+            (1..=3).contains(&files.len()) && files.iter().all(|f| !f.is_empty()),
+            "--ground-motion takes one to three comma-separated files (X, Y, Z)"
+        );
+        o.push(("motion.source", Text("ground_motion".into())));
+        o.push(("run.name", Text("ground motion".into())));
+        let keys = [
+            "motion.ground_motion.x",
+            "motion.ground_motion.y",
+            "motion.ground_motion.z",
+        ];
+        for (axis, key) in keys.into_iter().enumerate() {
+            let file = files.get(axis).map_or(String::new(), |f| f.to_string());
+            o.push((key, Text(file)));
+        }
     }
     Ok(o)
 }
