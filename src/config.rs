@@ -191,6 +191,7 @@ impl Config {
         self.controller.validate()?;
         self.servo.validate()?;
         self.plant.model.validate()?;
+        self.plant.rapier.validate()?;
         Ok(())
     }
 }

@@ -14,7 +14,7 @@ use crate::controller::{
 };
 use crate::motion::{MotionError, MotionSource, PoseCsv, Sinusoid, SourceKind};
 use crate::plan::{Plan, PlanError};
-use crate::plant::{ModelPlant, PlantKind};
+use crate::plant::{ModelPlant, PlantKind, RapierPlant};
 use crate::platform::{Platform, AXES};
 use crate::signal::welch_psd;
 
@@ -149,6 +149,14 @@ impl Scenario {
                 &self.platform,
                 &self.config.kinematics,
                 self.config.plant.model,
+                self.config.servo,
+                self.config.run.control_period_s,
+                &start,
+            )?)),
+            PlantKind::Rapier => Ok(Box::new(RapierPlant::new(
+                &self.platform,
+                &self.config.kinematics,
+                self.config.plant.rapier,
                 self.config.servo,
                 self.config.run.control_period_s,
                 &start,

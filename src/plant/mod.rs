@@ -2,12 +2,15 @@
 //!
 //! - [`model`]: the joint-space dynamics of the mechanism with the cockpit as the moving mass;
 //!   fast, for sweeps.
+//! - [`rapier`]: the closed-chain rigid-body model in rapier3d (sliders, links, cockpit).
 
 pub mod model;
+pub mod rapier;
 
 use serde::Deserialize;
 
 pub use model::{ModelPlant, ModelPlantSettings};
+pub use rapier::{Formulation, RapierPlant, RapierPlantSettings};
 
 /// Which plant a run drives (`[plant] kind`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -15,6 +18,8 @@ pub use model::{ModelPlant, ModelPlantSettings};
 pub enum PlantKind {
     /// The joint-space model plant.
     Model,
+    /// The rapier multibody plant.
+    Rapier,
 }
 
 /// The `[plant]` section.
@@ -25,4 +30,6 @@ pub struct PlantSettings {
     pub kind: PlantKind,
     /// Settings of the model plant.
     pub model: ModelPlantSettings,
+    /// Settings of the rapier plant.
+    pub rapier: RapierPlantSettings,
 }

@@ -109,6 +109,9 @@ pub struct Platform {
     /// Pairs of slider indices `(lower, upper)` on one guideway, `lower` at smaller y_k, whose
     /// gap `p_upper - p_lower` must stay at least [`Platform::min_slider_gap_m`].
     pub gap_pairs: Vec<(usize, usize)>,
+    /// The URDF text the platform was loaded from, for plants that build their own model of it
+    /// (the rapier plant).
+    pub urdf_text: std::sync::Arc<str>,
 }
 
 impl Platform {

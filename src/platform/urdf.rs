@@ -154,6 +154,7 @@ pub(super) fn build(
         gravity_base: Vector3::from(settings.gravity_base_m_s2),
         min_slider_gap_m: settings.min_slider_gap_m,
         gap_pairs,
+        urdf_text: text.into(),
     })
 }
 

@@ -1,0 +1,309 @@
+//! The `rapier` plant: the SP-120's sliders, links and cockpit as a closed-chain rigid-body model
+//! in rapier3d, driven through the [`ServoBackend`] interface.
+//!
+//! - [`world`]: the world built from `urdf/sp120.urdf` with rapier3d-urdf plus the six
+//!   `<loop_closure>` ball joints, in one of two [`Formulation`]s, and the read-back of slider
+//!   states, cockpit pose and closure error;
+//! - [`clearance`]: link-to-link and link-to-cockpit clearance with parry3d;
+//! - [`settings`]: the `[plant.rapier]` section.
+//!
+//! # The actuator mapping
+//!
+//! Each slider is driven by an explicit force along its rail, `u - b_rail p_dot`, where `u` is
+//! the [`ServoLaw`] of the `servo` module (the code the model plant uses) evaluated once per
+//! physics step from the slider's simulated position and velocity, with the setpoint
+//! interpolated linearly across the control period at the step's midpoint as a CSP drive does.
+//! A rapier joint motor cannot reproduce the law: its force `k (x_r - x) + c (v_r - v)` is
+//! clamped as a whole, whereas the drive clamps the command voltage before adding the motor's own
+//! back-EMF damping and then clamps the force. The explicit force is exact up to the zero-order
+//! hold over one physics step, works with both formulations, and is known exactly, so the force
+//! read back in [`AxisState::force_n`] is the force the actuator applied during the last physics
+//! step of the period (the rail damping is friction, not actuator force, and is not included).
+//!
+//! # Start
+//!
+//! The URDF is assembled at home. The plant starts at rest at the given pose by placing every
+//! body there directly (sliders by inverse kinematics, links along the line between their
+//! joint centres, the cockpit at the pose); the multibody formulation starts at home only.
+
+mod clearance;
+mod settings;
+mod world;
+
+pub use settings::{Formulation, RapierPlantSettings};
+
+use rapier3d::prelude::RigidBodyHandle;
+
+use crate::backend::{
+    check_commands, AxisCommands, AxisFlags, AxisState, AxisStates, BackendError, Lifecycle,
+    LifecycleMachine, PlantTruth, ServoBackend,
+};
+use crate::config::KinematicsSettings;
+use crate::kinematics::{inverse, InverseJacobian, Pose, SliderVector};
+use crate::platform::{Platform, AXES};
+use crate::servo::{AxisCommand, ServoLaw, ServoParams};
+use world::{vec3, Mechanism};
+
+const NAME: &str = "rapier";
+
+/// The rapier plant as a [`ServoBackend`].
+pub struct RapierPlant {
+    settings: RapierPlantSettings,
+    servo: ServoLaw,
+    period_s: f64,
+    substeps: usize,
+    lifecycle: LifecycleMachine,
+    mech: Mechanism,
+    held: AxisCommands,
+    position_m: SliderVector,
+    velocity_m_s: SliderVector,
+    force_n: SliderVector,
+    flags: [AxisFlags; AXES],
+    strokes: [[f64; 2]; AXES],
+    pose: Pose,
+    closure_m: f64,
+    clearance_m: f64,
+}
+
+impl std::fmt::Debug for RapierPlant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RapierPlant")
+            .field("settings", &self.settings)
+            .field("lifecycle", &self.lifecycle.state())
+            .field("position_m", &self.position_m)
+            .field("pose", &self.pose)
+            .finish_non_exhaustive()
+    }
+}
+
+fn fault(reason: String) -> BackendError {
+    BackendError::Fault {
+        backend: NAME.into(),
+        reason,
+    }
+}
+
+impl RapierPlant {
+    /// A plant at rest at `start`, with the servo law and control period given.
+    pub fn new(
+        platform: &Platform,
+        kinematics: &KinematicsSettings,
+        settings: RapierPlantSettings,
+        servo: ServoParams,
+        period_s: f64,
+        start: &Pose,
+    ) -> Result<Self, BackendError> {
+        settings.validate().map_err(|e| fault(e.to_string()))?;
+        let ratio = period_s / settings.step_s;
+        let substeps = ratio.round();
+        if !(substeps >= 1.0) || (ratio - substeps).abs() > 1e-9 {
+            return Err(fault(format!(
+                "the control period {period_s} s is not a whole number of plant.rapier.step_s = {} s",
+                settings.step_s
+            )));
+        }
+        let ik = inverse(platform, start).map_err(|e| fault(format!("start pose: {e}")))?;
+        // A near-singular start could let the closed chain assemble in another mode while every
+        // joint holds; refuse it as the kinematics would.
+        InverseJacobian::new(platform, &ik)
+            .and_then(|j| j.invert(kinematics.max_condition_number))
+            .map_err(|e| fault(format!("start pose: {e}")))?;
+        let mut mech = Mechanism::build(platform, &settings).map_err(fault)?;
+        mech.place(platform, &ik).map_err(fault)?;
+        let held = std::array::from_fn(|i| AxisCommand {
+            position_m: ik.sliders_m[i],
+            ..Default::default()
+        });
+        let mut plant = Self {
+            settings,
+            servo: ServoLaw::new(servo),
+            period_s,
+            substeps: substeps as usize,
+            lifecycle: LifecycleMachine::new(NAME),
+            mech,
+            held,
+            position_m: ik.sliders_m,
+            velocity_m_s: SliderVector::zeros(),
+            force_n: SliderVector::zeros(),
+            flags: [AxisFlags::default(); AXES],
+            strokes: std::array::from_fn(|i| platform.sliders[i].stroke_m),
+            pose: *start,
+            closure_m: 0.0,
+            clearance_m: f64::INFINITY,
+        };
+        plant.sample().map_err(fault)?;
+        Ok(plant)
+    }
+
+    /// The settings the plant runs with.
+    pub fn settings(&self) -> &RapierPlantSettings {
+        &self.settings
+    }
+
+    /// The largest ball-joint separation now (m).
+    pub fn closure_error_m(&self) -> f64 {
+        self.closure_m
+    }
+
+    /// The smallest link-to-link or link-to-cockpit clearance now (m).
+    pub fn clearance_m(&self) -> f64 {
+        self.clearance_m
+    }
+
+    /// Advances the physics by one step with the held setpoints (for benches: a control period
+    /// is `write`, which also checks the commands and samples the state).
+    pub fn physics_step(&mut self) {
+        let held = self.held;
+        self.step(&held, &held, 0.5);
+    }
+
+    /// One physics step with the setpoint interpolated at `frac` from `from` to `to`; returns
+    /// the flags of the servo evaluations.
+    fn step(&mut self, from: &AxisCommands, to: &AxisCommands, frac: f64) -> [AxisFlags; AXES] {
+        let mut flags = [AxisFlags::default(); AXES];
+        let damping = self.settings.rail_damping_n_s_per_m;
+        for i in 0..AXES {
+            let (a, b) = (&from[i], &to[i]);
+            let cmd = AxisCommand {
+                position_m: a.position_m + (b.position_m - a.position_m) * frac,
+                velocity_m_s: a.velocity_m_s + (b.velocity_m_s - a.velocity_m_s) * frac,
+                force_n: a.force_n + (b.force_n - a.force_n) * frac,
+            };
+            let p = self.mech.slider_position(i);
+            let v = self.mech.slider_velocity(i);
+            let out = self.servo.force(&cmd, p, v);
+            self.force_n[i] = out.force_n;
+            flags[i].force_saturated = out.force_saturated;
+            flags[i].command_saturated = out.command_saturated;
+            let axis = self.mech.rails[i].axis_base;
+            let h: RigidBodyHandle = self.mech.sliders[i];
+            let body = &mut self.mech.world.bodies[h];
+            body.reset_forces(false);
+            body.add_force(vec3(&(axis * (out.force_n - damping * v))), false);
+        }
+        self.mech.world.step();
+        flags
+    }
+
+    /// Reads the state back from the world and checks it.
+    fn sample(&mut self) -> Result<(), String> {
+        for i in 0..AXES {
+            self.position_m[i] = self.mech.slider_position(i);
+            self.velocity_m_s[i] = self.mech.slider_velocity(i);
+        }
+        if !(self.position_m.iter().chain(self.velocity_m_s.iter())).all(|v| v.is_finite()) {
+            return Err("the simulation diverged (non-finite slider state)".into());
+        }
+        self.pose = self
+            .mech
+            .cockpit_pose()
+            .ok_or("the cockpit reached the Euler-angle singularity (pitch = 90 deg)")?;
+        self.closure_m = self.mech.closure_error_m();
+        if self.closure_m > self.settings.max_closure_error_m {
+            return Err(format!(
+                "a ball joint opened by {:.3e} m, more than plant.rapier.max_closure_error_m = {:.3e} m",
+                self.closure_m, self.settings.max_closure_error_m
+            ));
+        }
+        let c = clearance::min_clearance(&self.mech);
+        self.clearance_m = c.distance_m;
+        if c.distance_m < self.settings.min_clearance_m {
+            return Err(format!(
+                "interference: {} are {:.4} m apart, less than plant.rapier.min_clearance_m = {:.4} m",
+                c.pair, c.distance_m, self.settings.min_clearance_m
+            ));
+        }
+        Ok(())
+    }
+
+    fn advance(&mut self, target: &AxisCommands) -> Result<(), String> {
+        let from = self.held;
+        let n = self.substeps as f64;
+        let mut flags = [AxisFlags::default(); AXES];
+        for k in 0..self.substeps {
+            let f = self.step(&from, target, (k as f64 + 0.5) / n);
+            for (acc, f) in flags.iter_mut().zip(f) {
+                acc.force_saturated |= f.force_saturated;
+                acc.command_saturated |= f.command_saturated;
+            }
+        }
+        self.held = *target;
+        self.sample()?;
+        for (i, f) in flags.iter_mut().enumerate() {
+            let [lo, hi] = self.strokes[i];
+            f.at_limit = self.position_m[i] <= lo || self.position_m[i] >= hi;
+        }
+        self.flags = flags;
+        if let Some(i) = flags.iter().position(|f| f.at_limit) {
+            return Err(format!(
+                "slider {} reached its limit switch at {:.6} m",
+                i + 1,
+                self.position_m[i]
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl ServoBackend for RapierPlant {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn period_s(&self) -> f64 {
+        self.period_s
+    }
+
+    fn lifecycle(&self) -> Lifecycle {
+        self.lifecycle.state()
+    }
+
+    fn configure(&mut self) -> Result<(), BackendError> {
+        self.lifecycle.configure()
+    }
+
+    fn enable(&mut self) -> Result<(), BackendError> {
+        self.lifecycle.enable()?;
+        // Powering up holds the measured positions.
+        self.held = std::array::from_fn(|i| AxisCommand {
+            position_m: self.position_m[i],
+            ..Default::default()
+        });
+        Ok(())
+    }
+
+    fn disable(&mut self) -> Result<(), BackendError> {
+        self.lifecycle.disable()
+    }
+
+    fn reset_fault(&mut self) -> Result<(), BackendError> {
+        self.lifecycle.reset_fault()
+    }
+
+    fn read(&mut self) -> Result<AxisStates, BackendError> {
+        self.lifecycle.check_read()?;
+        Ok(std::array::from_fn(|i| AxisState {
+            position_m: self.position_m[i],
+            velocity_m_s: self.velocity_m_s[i],
+            force_n: self.force_n[i],
+            flags: self.flags[i],
+        }))
+    }
+
+    fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError> {
+        self.lifecycle.check_write()?;
+        check_commands(NAME, commands, &self.strokes)?;
+        self.advance(commands).map_err(|reason| {
+            self.lifecycle.fault();
+            fault(reason)
+        })
+    }
+
+    fn truth(&self) -> Option<PlantTruth> {
+        Some(PlantTruth {
+            cockpit: self.pose,
+            max_closure_error_m: self.closure_m,
+            min_clearance_m: Some(self.clearance_m),
+        })
+    }
+}

@@ -1,0 +1,77 @@
+//! The `[plant.rapier]` section: formulation, physics step and solver settings.
+
+use serde::Deserialize;
+
+use crate::config::{invalid, positive, ConfigError};
+
+/// How the mechanism's joints are represented in rapier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Formulation {
+    /// Every joint an impulse joint (full coordinates): 13 bodies, a universal joint at each
+    /// slider, six ball joints at the cockpit. Motor and constraint impulses can be read back.
+    Impulse,
+    /// The URDF tree (rails, the two revolute joints of each universal joint through its cross)
+    /// as multibody joints in reduced coordinates; the six ball joints that close the loops are
+    /// impulse joints, because a multibody cannot hold a loop.
+    Multibody,
+}
+
+/// Settings of the rapier plant (`[plant.rapier]`).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RapierPlantSettings {
+    /// `impulse` or `multibody`.
+    pub formulation: Formulation,
+    /// Physics step (s); the control period must be a whole number of steps.
+    pub step_s: f64,
+    /// rapier's `num_solver_iterations`: solver substeps per physics step.
+    pub solver_iterations: usize,
+    /// rapier's `num_internal_pgs_iterations`: Gauss-Seidel sweeps per substep.
+    pub internal_pgs_iterations: usize,
+    /// rapier's `num_internal_stabilization_iterations`: position-correction sweeps per substep.
+    pub stabilization_iterations: usize,
+    /// Viscous friction of each slider on its rail (N s/m).
+    pub rail_damping_n_s_per_m: f64,
+    /// A loop-closing ball joint pulled further apart than this is a fault (m).
+    pub max_closure_error_m: f64,
+    /// A link-to-link or link-to-cockpit clearance below this is a fault (m).
+    pub min_clearance_m: f64,
+    /// The length of each link next to each of its joints that the clearance check leaves out
+    /// (m): the joint hardware, where links meet by design.
+    pub clearance_joint_margin_m: f64,
+}
+
+impl RapierPlantSettings {
+    /// Range checks.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("plant.rapier.step_s", self.step_s, false)?;
+        for (key, v) in [
+            ("plant.rapier.solver_iterations", self.solver_iterations),
+            (
+                "plant.rapier.internal_pgs_iterations",
+                self.internal_pgs_iterations,
+            ),
+        ] {
+            if v == 0 {
+                return Err(invalid(key, "must be at least 1"));
+            }
+        }
+        positive(
+            "plant.rapier.rail_damping_n_s_per_m",
+            self.rail_damping_n_s_per_m,
+            true,
+        )?;
+        positive(
+            "plant.rapier.max_closure_error_m",
+            self.max_closure_error_m,
+            false,
+        )?;
+        positive("plant.rapier.min_clearance_m", self.min_clearance_m, true)?;
+        positive(
+            "plant.rapier.clearance_joint_margin_m",
+            self.clearance_joint_margin_m,
+            true,
+        )
+    }
+}
