@@ -162,6 +162,12 @@ pub struct RunSummary {
     pub controller_cycle_ns: Percentiles,
     /// The largest loop-closure separation seen (m), for plants that have one.
     pub max_closure_error_m: f64,
+    /// The smallest link-to-link or link-to-cockpit clearance seen (m), for plants that check it.
+    pub min_clearance_m: Option<f64>,
+    /// The largest disagreement between forward kinematics of the measured sliders and the
+    /// simulated cockpit (m): the largest distance between the two poses' placements of an upper
+    /// ball joint, for plants with ground truth.
+    pub fk_vs_body_pose_m: f64,
     /// Whether the run was stopped before the end of the plan (Ctrl-C, SIGTERM).
     pub stopped_early: bool,
 }
@@ -225,7 +231,16 @@ pub fn run_closed_loop(
 
         let truth = backend.truth();
         let actual = match &truth {
-            Some(t) => t.cockpit,
+            Some(t) => {
+                let positions =
+                    crate::kinematics::SliderVector::from_fn(|i, _| states[i].position_m);
+                let fk = forward(platform, &positions, &t.cockpit, kinematics)
+                    .map_err(|source| RunError::Estimate { cycle: k, source })?;
+                acc.fk_vs_body = acc
+                    .fk_vs_body
+                    .max(pose_distance(platform, &fk.pose, &t.cockpit));
+                t.cockpit
+            }
             None => {
                 let positions =
                     crate::kinematics::SliderVector::from_fn(|i, _| states[i].position_m);
@@ -279,6 +294,18 @@ struct Accumulator {
     saturated: usize,
     fallbacks: FallbackCounts,
     max_closure: f64,
+    min_clearance: Option<f64>,
+    fk_vs_body: f64,
+}
+
+/// The largest distance between where two cockpit poses put an upper ball joint (m).
+fn pose_distance(platform: &Platform, a: &Pose, b: &Pose) -> f64 {
+    let (ia, ib) = (a.to_isometry(), b.to_isometry());
+    platform
+        .upper_joints_cockpit
+        .iter()
+        .map(|q| (ia * q - ib * q).norm())
+        .fold(0.0, f64::max)
 }
 
 impl Accumulator {
@@ -312,6 +339,9 @@ impl Accumulator {
         }
         if let Some(t) = truth {
             self.max_closure = self.max_closure.max(t.max_closure_error_m);
+            if let Some(c) = t.min_clearance_m {
+                self.min_clearance = Some(self.min_clearance.map_or(c, |m: f64| m.min(c)));
+            }
         }
     }
 
@@ -359,6 +389,8 @@ impl Accumulator {
                 p99: pick(0.99),
             },
             max_closure_error_m: self.max_closure,
+            min_clearance_m: self.min_clearance,
+            fk_vs_body_pose_m: self.fk_vs_body,
             stopped_early: false,
         }
     }

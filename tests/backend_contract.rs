@@ -8,7 +8,7 @@ use common::shipped;
 use sp120::backend::{AxisCommand, AxisCommands, BackendError, Lifecycle, ServoBackend};
 use sp120::config::Config;
 use sp120::kinematics::inverse;
-use sp120::plant::ModelPlant;
+use sp120::plant::{ModelPlant, RapierPlant};
 use sp120::platform::Platform;
 
 type Factory = Box<dyn Fn(&Config, &Platform) -> Box<dyn ServoBackend>>;
@@ -35,6 +35,22 @@ fn backends() -> Vec<(&'static str, Factory)> {
                         p,
                         &c.kinematics,
                         c.plant.model,
+                        c.servo,
+                        c.run.control_period_s,
+                        &p.cockpit.home,
+                    )
+                    .unwrap(),
+                ) as Box<dyn ServoBackend>
+            }),
+        ),
+        (
+            "rapier",
+            Box::new(|c: &Config, p: &Platform| {
+                Box::new(
+                    RapierPlant::new(
+                        p,
+                        &c.kinematics,
+                        c.plant.rapier,
                         c.servo,
                         c.run.control_period_s,
                         &p.cockpit.home,

@@ -9,9 +9,7 @@ use std::sync::atomic::AtomicBool;
 use common::{shipped, Rng};
 use sp120::backend::{AxisCommand, AxisStates, ServoBackend};
 use sp120::config::Config;
-use sp120::kinematics::{
-    inverse, slider_rates_and_accels, InverseJacobian, Pose, SliderVector,
-};
+use sp120::kinematics::{inverse, slider_rates_and_accels, InverseJacobian, Pose, SliderVector};
 use sp120::loads::{cockpit_joint_loads, link_loads, slider_inertia_loads, CockpitMotion};
 use sp120::plant::RapierPlant;
 use sp120::platform::Platform;
@@ -75,9 +73,7 @@ fn home_is_well_conditioned() {
 
 #[test]
 fn loops_stay_closed_over_a_60_s_sinusoid() {
-    let s = scenario(
-        "[plant]\nkind = \"rapier\"\n[motion.sinusoid]\nduration_s = 60.0\n",
-    );
+    let s = scenario("[plant]\nkind = \"rapier\"\n[motion.sinusoid]\nduration_s = 60.0\n");
     let summary = run(&s, &mut NoObserver);
     assert_eq!(summary.cycles, 6000);
     assert!(
@@ -159,7 +155,13 @@ fn quasi_static_loads_match_virtual_work_at_20_poses() {
 fn link_loads_static(p: &Platform, pose: &Pose) -> SliderVector {
     let ik = inverse(p, pose).unwrap();
     let j = InverseJacobian::new(p, &ik).unwrap().invert(1e6).unwrap();
-    link_loads(p, &ik, &j, &CockpitMotion::at_rest(*pose), &SliderVector::zeros())
+    link_loads(
+        p,
+        &ik,
+        &j,
+        &CockpitMotion::at_rest(*pose),
+        &SliderVector::zeros(),
+    )
 }
 
 /// Collects the read-back forces and the planned motion of each cycle.
@@ -218,7 +220,10 @@ fn saturation_holds_the_limit_and_is_reported() {
     let peak = (0..s.plan.len())
         .map(|k| predicted_loads(&s.platform, s.plan.motion(k)).amax())
         .fold(0.0, f64::max);
-    assert!(peak > limit, "the test needs a peak load above the limit: {peak}");
+    assert!(
+        peak > limit,
+        "the test needs a peak load above the limit: {peak}"
+    );
     let mut obs = Forces {
         read: Vec::new(),
         saturated: Vec::new(),

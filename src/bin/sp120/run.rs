@@ -28,7 +28,7 @@ pub struct RunArgs {
     /// switching, fixed, fixed:i (i = 1..6) or independent (default: the scenario's).
     #[arg(long)]
     pub controller: Option<String>,
-    /// The plant: model (default: the scenario's).
+    /// The plant: rapier or model (default: the scenario's).
     #[arg(long)]
     pub plant: Option<String>,
     /// Run length in seconds (default: the scenario's).
@@ -252,4 +252,10 @@ pub fn print_summary(r: &RunReport) {
         s.controller_cycle_ns.median,
         s.controller_cycle_ns.p99
     );
+    if let Some(c) = s.min_clearance_m {
+        println!(
+            "max closure error {:.3e} m | min clearance {:.4} m | FK vs body pose {:.3e} m",
+            s.max_closure_error_m, c, s.fk_vs_body_pose_m
+        );
+    }
 }

@@ -132,6 +132,10 @@ impl RapierPlant {
             clearance_m: f64::INFINITY,
         };
         plant.sample().map_err(fault)?;
+        // rapier stores f32: until the first step, report the exact start rather than its
+        // rounding (about 3e-8 m at 1 m).
+        plant.position_m = ik.sliders_m;
+        plant.pose = *start;
         Ok(plant)
     }
 

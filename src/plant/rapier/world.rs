@@ -256,9 +256,10 @@ impl Mechanism {
                     for (&c, &owner) in &swing_owner {
                         if owner == i {
                             let rel = home_pose[k].inv_mul(&home_pose[c]);
-                            let src = robot.links.iter().find(|l| {
-                                index.get(l.name.as_str()) == Some(&c)
-                            });
+                            let src = robot
+                                .links
+                                .iter()
+                                .find(|l| index.get(l.name.as_str()) == Some(&c));
                             if let Some(l) = src {
                                 props += mass_props(&l.inertial).transform_by(&rel);
                             }
@@ -269,7 +270,8 @@ impl Mechanism {
             }
             let h = world.bodies.insert(body);
             for co in link.colliders {
-                shapes[k].push((*co.collider.position_wrt_parent().unwrap_or(&Pose::IDENTITY), co.collider.shared_shape().clone()));
+                // Before insertion a collider's position is its pose relative to the body.
+                shapes[k].push((*co.collider.position(), co.collider.shared_shape().clone()));
                 world
                     .colliders
                     .insert_with_parent(co.collider, h, &mut world.bodies);
@@ -279,11 +281,17 @@ impl Mechanism {
         let handle = |k: usize| handles[k].ok_or_else(|| "a body was merged away".to_string());
 
         let sliders: [RigidBodyHandle; AXES] = {
-            let v = slider_idx.iter().map(|&k| handle(k)).collect::<Result<Vec<_>, _>>()?;
+            let v = slider_idx
+                .iter()
+                .map(|&k| handle(k))
+                .collect::<Result<Vec<_>, _>>()?;
             std::array::from_fn(|i| v[i])
         };
         let links: [RigidBodyHandle; AXES] = {
-            let v = link_idx.iter().map(|&k| handle(k)).collect::<Result<Vec<_>, _>>()?;
+            let v = link_idx
+                .iter()
+                .map(|&k| handle(k))
+                .collect::<Result<Vec<_>, _>>()?;
             std::array::from_fn(|i| v[i])
         };
         let cockpit = handle(cockpit_idx)?;
@@ -322,7 +330,10 @@ impl Mechanism {
                         .multibody_joints
                         .insert(b1, b2, j.joint, false)
                         .ok_or_else(|| {
-                            format!("URDF joint {}: rapier refused it as a multibody joint", src.name)
+                            format!(
+                                "URDF joint {}: rapier refused it as a multibody joint",
+                                src.name
+                            )
                         })?;
                 }
             }
@@ -337,7 +348,8 @@ impl Mechanism {
             let slider_home = home_pose[slider_idx[i]];
             let link_home = home_pose[link_idx[i]];
             let on_cockpit = vec3(&platform.upper_joints_cockpit[s.upper_joint].coords);
-            let on_link = link_home.inverse_transform_point(cockpit_home.transform_point(on_cockpit));
+            let on_link =
+                link_home.inverse_transform_point(cockpit_home.transform_point(on_cockpit));
             ball_anchors[i] = (on_link, on_cockpit);
             lower_in_slider[i] = slider_home.inverse_transform_point(link_home.translation);
             dir_in_link[i] = on_link.normalize();
@@ -352,11 +364,14 @@ impl Mechanism {
                 let along = Rotation::from_rotation_arc(Vector::X, dir_in_link[i]);
                 let frame2 = Pose::from_parts(Vector::ZERO, along);
                 let frame1 = slider_home.inv_mul(&link_home) * frame2;
-                let universal = GenericJointBuilder::new(JointAxesMask::LIN_AXES | JointAxesMask::ANG_X)
-                    .local_frame1(frame1)
-                    .local_frame2(frame2)
-                    .contacts_enabled(false);
-                world.impulse_joints.insert(sliders[i], links[i], universal, false);
+                let universal =
+                    GenericJointBuilder::new(JointAxesMask::LIN_AXES | JointAxesMask::ANG_X)
+                        .local_frame1(frame1)
+                        .local_frame2(frame2)
+                        .contacts_enabled(false);
+                world
+                    .impulse_joints
+                    .insert(sliders[i], links[i], universal, false);
             }
         }
 
@@ -445,7 +460,12 @@ impl Mechanism {
             );
         }
         bodies[self.cockpit].set_position(cockpit_pose, false);
-        for h in self.sliders.iter().chain(&self.links).chain([&self.cockpit]) {
+        for h in self
+            .sliders
+            .iter()
+            .chain(&self.links)
+            .chain([&self.cockpit])
+        {
             let b = &mut bodies[*h];
             b.set_linvel(Vector::ZERO, false);
             b.set_angvel(Vector::ZERO, false);
@@ -478,7 +498,9 @@ impl Mechanism {
         (0..AXES)
             .map(|i| {
                 let (a, b) = self.ball_anchors[i];
-                let on_link = self.world.bodies[self.links[i]].position().transform_point(a);
+                let on_link = self.world.bodies[self.links[i]]
+                    .position()
+                    .transform_point(a);
                 let on_cockpit = cockpit.transform_point(b);
                 nvec(on_link - on_cockpit).norm()
             })
