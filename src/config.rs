@@ -194,6 +194,7 @@ impl Config {
         self.servo.validate()?;
         self.plant.model.validate()?;
         self.robust.validate()?;
+        self.plant.rapier.validate()?;
         Ok(())
     }
 }
