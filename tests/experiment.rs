@@ -145,3 +145,20 @@ fn regress_passes_on_its_own_baseline_and_names_a_regressed_metric() {
     assert!(err.contains("switching: RMS pitch"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_committed_chichi_baseline_still_holds() {
+    // The user's regression test of attitude error: the full 90 s experiment on the default
+    // (rapier) plant, every controller, against tests/baselines/chichi.json at 5 %.
+    let out = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["regress", "--baseline", "tests/baselines/chichi.json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
