@@ -1,8 +1,8 @@
 //! The paper's experiment (Section 5): Chi-Chi replayed as pure translation.
 //!
-//! The shorter cut used here is the first 45 s of `assets/scenarios/chichi.toml` on the model
-//! plant: it holds the strong motion (5-95 % of the energy arrives between 28 and 52 s) and both
-//! saturation bursts (37 s and 42 s), and runs in about a second per controller.
+//! The claims run the default scenario in full on the rapier plant; the scenario checks use a
+//! shorter cut, the first 45 s on the model plant: it holds the strong motion (5-95 % of the
+//! energy arrives between 28 and 52 s) and both saturation bursts (37 s and 42 s).
 
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
@@ -65,7 +65,12 @@ fn the_paper_picks_piecewise_linear_for_chichi_at_100_hz() {
 
 #[test]
 fn master_switching_lowers_the_attitude_error_against_fixed_master() {
-    let s = chichi();
+    // The default scenario in full, on the default (rapier) plant: on the model plant, whose
+    // links are massless, switching loses to the fixed master on pitch and yaw in the 45 s cut.
+    let config = Config::from_overlay_texts(&[("chichi.toml", CHICHI)]).unwrap();
+    let platform = Platform::shipped(&config.platform).unwrap();
+    let s = Scenario::build(config, platform).unwrap();
+    assert_eq!(s.config.plant.kind, sp120::plant::PlantKind::Rapier);
     let switching = run(&s, ControllerKind::Switching);
     let fixed = run(
         &s,
