@@ -116,6 +116,8 @@ pub struct Config {
     pub servo: crate::servo::ServoParams,
     /// The simulated plant.
     pub plant: crate::plant::PlantSettings,
+    /// The safety supervisor every backend runs behind.
+    pub supervisor: crate::supervisor::SupervisorSettings,
 }
 
 impl Config {
@@ -191,6 +193,7 @@ impl Config {
         self.controller.validate()?;
         self.servo.validate()?;
         self.plant.model.validate()?;
+        self.supervisor.validate()?;
         Ok(())
     }
 }

@@ -28,6 +28,7 @@
 
 pub mod backend;
 pub mod cam;
+pub mod cia402;
 pub mod config;
 pub mod controller;
 pub mod kinematics;
@@ -42,3 +43,4 @@ pub mod run;
 pub mod scenario;
 pub mod servo;
 pub mod signal;
+pub mod supervisor;

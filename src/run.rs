@@ -203,6 +203,12 @@ pub fn run_closed_loop(
     };
     backend.configure().map_err(be(0))?;
     backend.enable().map_err(be(0))?;
+    let first = plan.sliders_at(0);
+    let start: AxisCommands = std::array::from_fn(|i| crate::servo::AxisCommand {
+        position_m: first[i],
+        ..Default::default()
+    });
+    backend.approach(&start, stop).map_err(be(0))?;
 
     let mut acc = Accumulator::default();
     let mut switches = Vec::new();
@@ -256,6 +262,7 @@ pub fn run_closed_loop(
             .map_err(|message| RunError::Observer { cycle: k, message })?;
         backend.write(&commands).map_err(be(k))?;
     }
+    backend.conclude(stopped_early).map_err(be(acc.n))?;
     backend.disable().map_err(be(cycles))?;
     let mut summary = acc.finish(
         controller.name(),

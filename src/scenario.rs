@@ -157,6 +157,21 @@ impl Scenario {
     }
 }
 
+impl Scenario {
+    /// `backend` behind the safety supervisor, with this scenario's platform and
+    /// `[supervisor]` limits: what every run drives.
+    pub fn supervised(
+        &self,
+        backend: Box<dyn ServoBackend>,
+    ) -> Result<crate::supervisor::Supervised, ScenarioError> {
+        Ok(crate::supervisor::Supervised::new(
+            backend,
+            &self.platform,
+            self.config.supervisor,
+        )?)
+    }
+}
+
 fn motion_source(
     config: &Config,
     platform: &Platform,

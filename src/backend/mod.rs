@@ -9,9 +9,14 @@
 //! One control cycle is `read` -> controller -> `write`; a simulated backend advances its plant
 //! by one period inside `write`, hardware exchanges process data at the period.
 
+pub mod cia402_drives;
+pub mod drives;
+pub mod emulated;
 mod lifecycle;
 
 pub use lifecycle::{Lifecycle, LifecycleMachine};
+
+use std::sync::atomic::AtomicBool;
 
 use crate::kinematics::Pose;
 use crate::platform::AXES;
@@ -127,6 +132,59 @@ pub trait ServoBackend {
     fn truth(&self) -> Option<PlantTruth> {
         None
     }
+
+    /// Stops every axis at once, holding `hold` (setpoints already checked to be in range).
+    /// Hardware drives use their quick stop (CiA 402); the default writes `hold`, which a
+    /// simulated servo reaches at its own stiffness.
+    fn quick_stop(&mut self, hold: &AxisCommands) -> Result<(), BackendError> {
+        self.write(hold)
+    }
+
+    /// Whether the last exchange was late or brought stale feedback. Simulators are never late.
+    fn cycle_health(&self) -> CycleHealth {
+        CycleHealth::default()
+    }
+
+    /// Cycle timing of a backend with its own real-time cycle (hardware); `None` otherwise.
+    fn timing(&self) -> Option<CycleTiming> {
+        None
+    }
+
+    /// Called by the run after `enable` and before the first cycle, with the plan's first
+    /// setpoints: a safety layer brings the axes there (soft start). Default: nothing.
+    fn approach(&mut self, _start: &AxisCommands, _stop: &AtomicBool) -> Result<(), BackendError> {
+        Ok(())
+    }
+
+    /// Called by the run after the last cycle, `stopped` when it ended early: a safety layer
+    /// stops all axes in a controlled way and parks them. Default: nothing.
+    fn conclude(&mut self, _stopped: bool) -> Result<(), BackendError> {
+        Ok(())
+    }
+}
+
+/// The health of the last exchange, for the supervisor's watchdog.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CycleHealth {
+    /// The feedback is not from this cycle (a lost frame, a wrong working counter).
+    pub stale_feedback: bool,
+    /// The exchange missed its cycle deadline.
+    pub missed_deadline: bool,
+}
+
+/// Timing of a real-time cycle thread (ns are wall-clock nanoseconds).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct CycleTiming {
+    /// Cycles exchanged.
+    pub cycles: u64,
+    /// Cycles that started later than one period after their scheduled time.
+    pub missed_deadlines: u64,
+    /// Median of |actual start - scheduled start| (ns).
+    pub jitter_median_ns: f64,
+    /// 99th percentile of it (ns).
+    pub jitter_p99_ns: f64,
+    /// Its maximum (ns).
+    pub jitter_max_ns: f64,
 }
 
 /// Checks commands before they reach an actuator: every value finite and every position inside

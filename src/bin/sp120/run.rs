@@ -179,12 +179,12 @@ pub fn run_scenario(
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<RunReport> {
     let mut ctrl = scenario.controller(controller)?;
-    let mut backend = scenario.backend()?;
+    let mut backend = scenario.supervised(scenario.backend()?)?;
     let out = run_closed_loop(
         &scenario.platform,
         &scenario.config.kinematics,
         &scenario.plan,
-        backend.as_mut(),
+        &mut backend,
         ctrl.as_mut(),
         observer,
         stop,

@@ -1,0 +1,294 @@
+//! Six CiA 402 drives in CSP behind the [`ServoBackend`] trait, over any [`ProcessBus`]: the
+//! emulated drives and the EtherCAT bus share every line of this.
+//!
+//! One `write` is one bus cycle: the setpoints go out as target positions (with velocity and
+//! torque offsets where mapped), and the inputs that come back are what `read` returns until the
+//! next cycle. Lifecycle changes run the drives' state machines cycle by cycle until every drive
+//! is there, each transition bounded by the description's `transition_timeout_s`.
+
+use super::drives::DriveDescription;
+use super::{
+    check_commands, AxisCommands, AxisFlags, AxisState, AxisStates, BackendError, CycleHealth,
+    CycleTiming, Lifecycle, LifecycleMachine, ServoBackend,
+};
+use crate::cia402::{objects, AxisDriver, DriveState, Inputs, Outputs, PdoMapping, Target};
+use crate::platform::{Platform, AXES};
+
+/// What a bus of six CiA 402 drives must do; drives are in slider order.
+pub trait ProcessBus {
+    /// A short name (`emulated`, `ethercat`).
+    fn name(&self) -> &str;
+    /// Brings the bus up (checks it against the description, maps the PDOs, CSP mode) and
+    /// starts the cyclic exchange.
+    fn start(&mut self, description: &DriveDescription, period_s: f64) -> Result<(), String>;
+    /// One cycle: sends each drive its RxPDO image and returns with its TxPDO image.
+    fn exchange(
+        &mut self,
+        outputs: &[Vec<u8>; AXES],
+        inputs: &mut [Vec<u8>; AXES],
+    ) -> Result<CycleHealth, String>;
+    /// Cycle timing, for a bus with its own real-time thread.
+    fn timing(&self) -> Option<CycleTiming> {
+        None
+    }
+}
+
+/// Six CiA 402 drives over a bus.
+pub struct Cia402Drives<B: ProcessBus> {
+    bus: B,
+    description: DriveDescription,
+    mapping: PdoMapping,
+    period_s: f64,
+    strokes: [[f64; 2]; AXES],
+    lifecycle: LifecycleMachine,
+    drivers: [AxisDriver; AXES],
+    outputs: [Outputs; AXES],
+    out_bytes: [Vec<u8>; AXES],
+    in_bytes: [Vec<u8>; AXES],
+    inputs: [Inputs; AXES],
+    health: CycleHealth,
+}
+
+impl<B: ProcessBus> Cia402Drives<B> {
+    /// Drives described by `description` on `bus`, for `platform`'s strokes, at `period_s`.
+    pub fn new(bus: B, description: DriveDescription, platform: &Platform, period_s: f64) -> Self {
+        let timeout = (description.bus.transition_timeout_s / period_s).ceil() as u32;
+        let mapping = description.pdo.clone();
+        let name = bus.name().to_string();
+        Self {
+            out_bytes: std::array::from_fn(|_| vec![0; mapping.rx_len()]),
+            in_bytes: std::array::from_fn(|_| vec![0; mapping.tx_len()]),
+            mapping,
+            bus,
+            description,
+            period_s,
+            strokes: std::array::from_fn(|i| platform.sliders[i].stroke_m),
+            lifecycle: LifecycleMachine::new(&name),
+            drivers: std::array::from_fn(|_| AxisDriver::new(timeout)),
+            outputs: Default::default(),
+            inputs: Default::default(),
+            health: CycleHealth::default(),
+        }
+    }
+
+    /// The bus (to inject faults into emulated drives).
+    pub fn bus_mut(&mut self) -> &mut B {
+        &mut self.bus
+    }
+
+    /// The CiA 402 state of each drive at the last exchange.
+    pub fn drive_states(&self) -> [Option<DriveState>; AXES] {
+        std::array::from_fn(|i| self.drivers[i].state())
+    }
+
+    fn err(&self, reason: String) -> BackendError {
+        BackendError::Fault {
+            backend: self.bus.name().to_string(),
+            reason,
+        }
+    }
+
+    /// Packs the outputs, exchanges one cycle and unpacks the inputs.
+    fn cycle(&mut self) -> Result<(), BackendError> {
+        for i in 0..AXES {
+            self.mapping
+                .pack_outputs(&self.outputs[i], &mut self.out_bytes[i])
+                .map_err(|e| self.err(format!("axis {}: {e}", i + 1)))?;
+        }
+        self.health = self
+            .bus
+            .exchange(&self.out_bytes, &mut self.in_bytes)
+            .map_err(|e| self.err(e))?;
+        for i in 0..AXES {
+            self.inputs[i] = self
+                .mapping
+                .unpack_inputs(&self.in_bytes[i])
+                .map_err(|e| self.err(format!("axis {}: {e}", i + 1)))?;
+        }
+        Ok(())
+    }
+
+    /// Drives every axis to `target`, one cycle at a time, holding the measured positions.
+    fn drive_all(&mut self, target: Target) -> Result<(), BackendError> {
+        for d in &mut self.drivers {
+            d.set_target(target);
+        }
+        loop {
+            let mut all = true;
+            for i in 0..AXES {
+                let cw = self.drivers[i].step(self.inputs[i].statusword).map_err(|e| {
+                    self.err(format!(
+                        "axis {}: {e} (error code 0x603F = {:#06x})",
+                        i + 1,
+                        self.inputs[i].error_code
+                    ))
+                })?;
+                all &= self.drivers[i].reached();
+                let o = &mut self.outputs[i];
+                o.controlword = cw;
+                o.target_position = self.inputs[i].position;
+                o.velocity_offset = 0;
+                o.torque_offset = 0;
+                o.mode = objects::MODE_CSP;
+            }
+            if all {
+                return Ok(());
+            }
+            self.cycle()?;
+        }
+    }
+
+    fn states(&self) -> AxisStates {
+        std::array::from_fn(|i| {
+            let d = self.description.axis(i);
+            let x = &self.inputs[i];
+            let state = crate::cia402::decode_state(x.statusword);
+            AxisState {
+                position_m: d.position_m(x.position),
+                velocity_m_s: d.velocity_m_s(x.velocity),
+                force_n: d.force_n(x.torque),
+                flags: AxisFlags {
+                    at_limit: x.statusword & crate::cia402::words::status::INTERNAL_LIMIT != 0
+                        || x.digital_inputs & 0b11 != 0,
+                    force_saturated: false,
+                    command_saturated: false,
+                    fault: matches!(state, DriveState::Fault | DriveState::FaultReactionActive),
+                },
+            }
+        })
+    }
+
+    fn fail(&mut self, e: BackendError) -> BackendError {
+        self.lifecycle.fault();
+        e
+    }
+}
+
+impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
+    fn name(&self) -> &str {
+        self.bus.name()
+    }
+
+    fn period_s(&self) -> f64 {
+        self.period_s
+    }
+
+    fn lifecycle(&self) -> Lifecycle {
+        self.lifecycle.state()
+    }
+
+    fn configure(&mut self) -> Result<(), BackendError> {
+        if self.lifecycle.state() != Lifecycle::Unconfigured {
+            return Err(self.lifecycle.refuse("configure"));
+        }
+        let (d, t) = (self.description.clone(), self.period_s);
+        self.bus.start(&d, t).map_err(|e| self.err(e))?;
+        // One exchange with the drives disabled, for their states and positions.
+        for o in &mut self.outputs {
+            o.controlword = crate::cia402::words::control::DISABLE_VOLTAGE;
+            o.mode = objects::MODE_CSP;
+        }
+        self.cycle()?;
+        self.lifecycle.configure()?;
+        // Drives left in fault by an earlier run are reset; the others are switched off.
+        let faulted = (0..AXES).any(|i| {
+            matches!(
+                crate::cia402::decode_state(self.inputs[i].statusword),
+                DriveState::Fault | DriveState::FaultReactionActive
+            )
+        });
+        let target = if faulted {
+            Target::ResetFault
+        } else {
+            Target::Disabled
+        };
+        self.drive_all(target).map_err(|e| self.fail(e))
+    }
+
+    fn enable(&mut self) -> Result<(), BackendError> {
+        if self.lifecycle.state() != Lifecycle::Inactive {
+            return Err(self.lifecycle.refuse("enable"));
+        }
+        self.drive_all(Target::Enabled).map_err(|e| self.fail(e))?;
+        self.lifecycle.enable()
+    }
+
+    fn disable(&mut self) -> Result<(), BackendError> {
+        if self.lifecycle.state() != Lifecycle::Active {
+            return Err(self.lifecycle.refuse("disable"));
+        }
+        self.drive_all(Target::Disabled).map_err(|e| self.fail(e))?;
+        self.lifecycle.disable()
+    }
+
+    fn reset_fault(&mut self) -> Result<(), BackendError> {
+        if self.lifecycle.state() != Lifecycle::Fault {
+            return Err(self.lifecycle.refuse("reset a fault"));
+        }
+        self.drive_all(Target::ResetFault)?;
+        self.lifecycle.reset_fault()
+    }
+
+    fn read(&mut self) -> Result<AxisStates, BackendError> {
+        self.lifecycle.check_read()?;
+        Ok(self.states())
+    }
+
+    fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError> {
+        self.lifecycle.check_write()?;
+        check_commands(self.bus.name(), commands, &self.strokes)?;
+        let mut counts = [0i32; AXES];
+        for (i, c) in commands.iter().enumerate() {
+            counts[i] = self.description.axis(i).counts(c.position_m).ok_or_else(|| {
+                BackendError::InvalidCommand {
+                    backend: self.bus.name().to_string(),
+                    axis: i + 1,
+                    reason: format!("{} m does not fit the drive's counts", c.position_m),
+                }
+            })?;
+        }
+        for (i, c) in commands.iter().enumerate() {
+            let d = self.description.axis(i);
+            let o = &mut self.outputs[i];
+            o.target_position = counts[i];
+            o.velocity_offset = d.velocity_counts_s(c.velocity_m_s);
+            o.torque_offset = d.torque_per_mille(c.force_n);
+        }
+        self.cycle()?;
+        for i in 0..AXES {
+            let r = self.drivers[i].step(self.inputs[i].statusword);
+            let left = !self.drivers[i].reached();
+            if let Err(e) = r.as_ref() {
+                let e = self.err(format!("axis {}: {e} (error code 0x603F = {:#06x})", i + 1, self.inputs[i].error_code));
+                return Err(self.fail(e));
+            }
+            if left && !self.health.stale_feedback {
+                let e = self.err(format!(
+                    "axis {} left operation enabled: {:?} (error code 0x603F = {:#06x})",
+                    i + 1,
+                    self.drivers[i].state(),
+                    self.inputs[i].error_code
+                ));
+                return Err(self.fail(e));
+            }
+        }
+        Ok(())
+    }
+
+    fn quick_stop(&mut self, _hold: &AxisCommands) -> Result<(), BackendError> {
+        if self.lifecycle.state() != Lifecycle::Active {
+            return Err(self.lifecycle.refuse("quick stop"));
+        }
+        let r = self.drive_all(Target::QuickStop);
+        self.lifecycle.fault();
+        r
+    }
+
+    fn cycle_health(&self) -> CycleHealth {
+        self.health
+    }
+
+    fn timing(&self) -> Option<CycleTiming> {
+        self.bus.timing()
+    }
+}
