@@ -157,7 +157,47 @@ impl Scenario {
     }
 }
 
+/// Which backend a run drives (`sp120 run --backend`).
+#[derive(Debug, Clone)]
+pub enum BackendChoice {
+    /// The simulated plant of `[plant] kind`.
+    Plant,
+    /// In-process emulated CiA 402 drives, at rest at the platform's home pose.
+    Emulated(crate::backend::drives::DriveDescription),
+    /// CiA 402 drives on the EtherCAT bus at this interface.
+    #[cfg(feature = "ethercat")]
+    Ethercat {
+        /// The network interface.
+        interface: String,
+        /// The drive description.
+        drives: crate::backend::drives::DriveDescription,
+    },
+}
+
 impl Scenario {
+    /// The backend `choice` names, not yet supervised.
+    pub fn backend_of(&self, choice: &BackendChoice) -> Result<Box<dyn ServoBackend>, ScenarioError> {
+        let t = self.config.run.control_period_s;
+        Ok(match choice {
+            BackendChoice::Plant => self.backend()?,
+            BackendChoice::Emulated(d) => Box::new(crate::backend::emulated::emulated_drives(
+                &self.platform,
+                d.clone(),
+                t,
+                &self.platform.cockpit.home,
+            )?),
+            #[cfg(feature = "ethercat")]
+            BackendChoice::Ethercat { interface, drives } => {
+                Box::new(crate::backend::cia402_drives::Cia402Drives::new(
+                    crate::backend::ethercat::EthercatBus::new(interface),
+                    drives.clone(),
+                    &self.platform,
+                    t,
+                ))
+            }
+        })
+    }
+
     /// `backend` behind the safety supervisor, with this scenario's platform and
     /// `[supervisor]` limits: what every run drives.
     pub fn supervised(

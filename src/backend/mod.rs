@@ -12,6 +12,8 @@
 pub mod cia402_drives;
 pub mod drives;
 pub mod emulated;
+#[cfg(feature = "ethercat")]
+pub mod ethercat;
 mod lifecycle;
 
 pub use lifecycle::{Lifecycle, LifecycleMachine};

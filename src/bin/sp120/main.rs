@@ -1,6 +1,7 @@
 //! `sp120`: the SP-120 testbed's command line.
 
 mod common;
+mod drives;
 mod kin;
 mod run;
 
@@ -23,6 +24,8 @@ enum Command {
     Fk(kin::FkArgs),
     /// Run a scenario's closed loop headless and print its summary.
     Run(run::RunArgs),
+    /// Scan an EtherCAT bus and list its SubDevices (needs raw-socket rights).
+    Drives(drives::DrivesArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -31,6 +34,7 @@ fn main() -> std::process::ExitCode {
         Command::Kin(args) => kin::run_kin(&args),
         Command::Fk(args) => kin::run_fk(&args),
         Command::Run(args) => run::run(&args),
+        Command::Drives(args) => drives::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -9,7 +9,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use sp120::config::Config;
 use sp120::run::{run_closed_loop, CycleFrame, RunObserver, RunSummary};
-use sp120::scenario::{CamReport, Scenario};
+use sp120::backend::drives::DriveDescription;
+use sp120::scenario::{BackendChoice, CamReport, Scenario};
+use sp120::supervisor::SupervisorReport;
 
 use crate::common::{write_atomic, ModelArgs};
 
@@ -37,6 +39,16 @@ pub struct RunArgs {
     /// Control rate in Hz (default: the scenario's, 100 Hz).
     #[arg(long)]
     pub rate: Option<f64>,
+    /// What to drive: plant (the simulated plant, default), emulated (in-process CiA 402
+    /// drives) or ethercat (the drives on the bus at --interface).
+    #[arg(long, default_value = "plant", value_parser = ["plant", "emulated", "ethercat"])]
+    pub backend: String,
+    /// The EtherCAT network interface (with --backend ethercat), e.g. eth1.
+    #[arg(long, value_name = "IFACE")]
+    pub interface: Option<String>,
+    /// The drive description (default: the built-in assets/drives/sp120-drives.toml).
+    #[arg(long, value_name = "FILE")]
+    pub drives: Option<PathBuf>,
     /// Also write the summary as JSON to this file.
     #[arg(long, value_name = "PATH.json")]
     pub summary: Option<PathBuf>,
@@ -54,6 +66,8 @@ pub struct RunReport {
     /// The metrics.
     #[serde(flatten)]
     pub summary: RunSummary,
+    /// What the safety supervisor did.
+    pub supervisor: SupervisorReport,
 }
 
 /// Loads the config for a run: shipped defaults, `--config`, the scenario, then the options.
@@ -178,8 +192,19 @@ pub fn run_scenario(
     observer: &mut dyn RunObserver,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<RunReport> {
+    run_scenario_on(scenario, controller, &BackendChoice::Plant, observer, stop)
+}
+
+/// Runs one controller on a built scenario against the backend chosen, behind the supervisor.
+pub fn run_scenario_on(
+    scenario: &Scenario,
+    controller: sp120::controller::ControllerKind,
+    choice: &BackendChoice,
+    observer: &mut dyn RunObserver,
+    stop: &std::sync::atomic::AtomicBool,
+) -> anyhow::Result<RunReport> {
     let mut ctrl = scenario.controller(controller)?;
-    let mut backend = scenario.supervised(scenario.backend()?)?;
+    let mut backend = scenario.supervised(scenario.backend_of(choice)?)?;
     let out = run_closed_loop(
         &scenario.platform,
         &scenario.config.kinematics,
@@ -193,6 +218,7 @@ pub fn run_scenario(
         scenario: scenario.config.run.name.clone(),
         cam: scenario.cam_report(),
         summary: out.summary,
+        supervisor: backend.report(),
     })
 }
 
@@ -202,7 +228,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let scenario = Scenario::build(config, platform)?;
     let mut progress = Progress::new(scenario.plan.len() - 1, &scenario.controller.label());
     let stop = std::sync::atomic::AtomicBool::new(false);
-    let report = run_scenario(&scenario, scenario.controller, &mut progress, &stop);
+    let choice = backend_choice(args)?;
+    let report = run_scenario_on(
+        &scenario,
+        scenario.controller,
+        &choice,
+        &mut progress,
+        &stop,
+    );
     progress.finish();
     let report = report?;
     print_summary(&report);
@@ -210,6 +243,40 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
     }
     Ok(())
+}
+
+/// The backend named by `--backend`, `--interface` and `--drives`.
+fn backend_choice(args: &RunArgs) -> anyhow::Result<BackendChoice> {
+    let drives = || -> anyhow::Result<DriveDescription> {
+        Ok(match &args.drives {
+            Some(p) => DriveDescription::from_file(p)?,
+            None => DriveDescription::shipped()?,
+        })
+    };
+    if args.interface.is_some() && args.backend != "ethercat" {
+        anyhow::bail!("--interface is only used with --backend ethercat");
+    }
+    Ok(match args.backend.as_str() {
+        "emulated" => BackendChoice::Emulated(drives()?),
+        "ethercat" => {
+            let Some(interface) = args.interface.clone() else {
+                anyhow::bail!("--backend ethercat needs --interface IFACE (see `sp120 drives`)");
+            };
+            #[cfg(feature = "ethercat")]
+            {
+                BackendChoice::Ethercat {
+                    interface,
+                    drives: drives()?,
+                }
+            }
+            #[cfg(not(feature = "ethercat"))]
+            {
+                let _ = interface;
+                anyhow::bail!("this sp120 was built without the `ethercat` feature");
+            }
+        }
+        _ => BackendChoice::Plant,
+    })
 }
 
 /// Prints a run's summary as a readable table.
@@ -252,4 +319,20 @@ pub fn print_summary(r: &RunReport) {
         s.controller_cycle_ns.median,
         s.controller_cycle_ns.p99
     );
+    let v = &r.supervisor;
+    println!(
+        "supervisor: soft start {} cycles, stop {} cycles, park {} cycles | watchdog: {} stale, {} late, max {} in a row",
+        v.soft_start_cycles,
+        v.stop_cycles,
+        v.park_cycles,
+        v.watchdog.stale_feedback,
+        v.watchdog.missed_deadlines,
+        v.watchdog.max_consecutive
+    );
+    if let Some(t) = &v.timing {
+        println!(
+            "cycle timing: {} cycles, {} missed deadlines | jitter median {:.0} ns, p99 {:.0} ns, max {:.0} ns",
+            t.cycles, t.missed_deadlines, t.jitter_median_ns, t.jitter_p99_ns, t.jitter_max_ns
+        );
+    }
 }

@@ -1,0 +1,419 @@
+//! [`EthercatBus`]: bring-up and the real-time cycle thread.
+//!
+//! One thread owns the SubDevice group from INIT to the end: it brings the bus up, reports
+//! success, then exchanges process data at `t0 + k T` (absolute times, so lateness never
+//! accumulates), sleeping to just before each deadline and spinning the rest. `exchange` hands it
+//! the outputs and waits for the inputs of the next cycle, so the control loop is paced by the
+//! bus. On drop the thread takes the bus back to INIT.
+
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use ethercrab::subdevice_group::{DcConfiguration, Op};
+use ethercrab::{DcSync, DefaultLock, MainDevice, SubDeviceGroup};
+use futures_lite::future::block_on;
+
+use super::{open, EthercatError, MAX_SUBDEVICES, PDI_LEN};
+use crate::backend::cia402_drives::ProcessBus;
+use crate::backend::drives::DriveDescription;
+use crate::backend::{CycleHealth, CycleTiming};
+use crate::platform::AXES;
+
+/// Jitter samples kept (about 3 hours at 100 Hz); later cycles are counted but not kept.
+const MAX_JITTER_SAMPLES: usize = 1 << 20;
+
+#[derive(Default)]
+struct State {
+    outputs: [Vec<u8>; AXES],
+    inputs: [Vec<u8>; AXES],
+    seq: u64,
+    stale: bool,
+    late: bool,
+    stop: bool,
+    dead: Option<String>,
+    cycles: u64,
+    missed: u64,
+    jitter_ns: Vec<f32>,
+}
+
+struct Shared {
+    state: Mutex<State>,
+    cv: Condvar,
+}
+
+/// Six CiA 402 drives on an EtherCAT bus.
+pub struct EthercatBus {
+    interface: String,
+    period_s: f64,
+    shared: Option<Arc<Shared>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl EthercatBus {
+    /// A bus on `interface`; nothing is opened until the backend is configured.
+    pub fn new(interface: &str) -> Self {
+        Self {
+            interface: interface.to_string(),
+            period_s: 0.0,
+            shared: None,
+            thread: None,
+        }
+    }
+
+    fn err(&self, reason: String) -> String {
+        EthercatError::Bus {
+            interface: self.interface.clone(),
+            reason,
+        }
+        .to_string()
+    }
+}
+
+impl Drop for EthercatBus {
+    fn drop(&mut self) {
+        if let Some(s) = &self.shared {
+            if let Ok(mut st) = s.state.lock() {
+                st.stop = true;
+            }
+            s.cv.notify_all();
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl ProcessBus for EthercatBus {
+    fn name(&self) -> &str {
+        "ethercat"
+    }
+
+    fn start(&mut self, d: &DriveDescription, period_s: f64) -> Result<(), String> {
+        self.period_s = period_s;
+        let transition = Duration::from_secs_f64(d.bus.transition_timeout_s);
+        let md = open(&self.interface, transition).map_err(|e| e.to_string())?;
+        let shared = Arc::new(Shared {
+            state: Mutex::new(State::default()),
+            cv: Condvar::new(),
+        });
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let (d2, s2) = (d.clone(), shared.clone());
+        let thread = std::thread::Builder::new()
+            .name("ethercat-cycle".into())
+            .spawn(move || {
+                let r = block_on(bring_up(&md, &d2, period_s, &s2, &ready_tx));
+                if let Err(e) = r {
+                    let _ = ready_tx.send(Err(e.clone()));
+                    if let Ok(mut st) = s2.state.lock() {
+                        st.dead = Some(e);
+                    }
+                    s2.cv.notify_all();
+                }
+            })
+            .map_err(|e| self.err(format!("cannot start the cycle thread: {e}")))?;
+        self.thread = Some(thread);
+        self.shared = Some(shared);
+        // Bring-up is INIT, PRE-OP, SDOs, SAFE-OP, OP: four transitions plus DC settling.
+        let wait = transition * 6 + Duration::from_secs(2);
+        match ready_rx.recv_timeout(wait) {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(self.err(e)),
+            Err(_) => Err(self.err(format!(
+                "bring-up did not finish in {:.1} s",
+                wait.as_secs_f64()
+            ))),
+        }
+    }
+
+    fn exchange(
+        &mut self,
+        outputs: &[Vec<u8>; AXES],
+        inputs: &mut [Vec<u8>; AXES],
+    ) -> Result<CycleHealth, String> {
+        let Some(shared) = self.shared.clone() else {
+            return Err(self.err("the bus is not started".into()));
+        };
+        let timeout = Duration::from_secs_f64(3.0 * self.period_s) + Duration::from_millis(100);
+        let mut st = shared.state.lock().map_err(|_| self.err("poisoned".into()))?;
+        st.outputs.clone_from(outputs);
+        let seq = st.seq;
+        let (st, t) = shared
+            .cv
+            .wait_timeout_while(st, timeout, |s| s.seq == seq && s.dead.is_none())
+            .map_err(|_| self.err("poisoned".into()))?;
+        if let Some(e) = &st.dead {
+            return Err(self.err(format!("the cycle thread stopped: {e}")));
+        }
+        if t.timed_out() {
+            return Err(self.err(format!(
+                "no cycle completed in {:.0} ms",
+                timeout.as_secs_f64() * 1e3
+            )));
+        }
+        inputs.clone_from(&st.inputs);
+        Ok(CycleHealth {
+            stale_feedback: st.stale,
+            missed_deadline: st.late,
+        })
+    }
+
+    fn timing(&self) -> Option<CycleTiming> {
+        let s = self.shared.as_ref()?;
+        let st = s.state.lock().ok()?;
+        let mut j: Vec<f32> = st.jitter_ns.clone();
+        j.sort_by(f32::total_cmp);
+        let pick = |q: f64| {
+            j.get(((j.len().max(1) - 1) as f64 * q).round() as usize)
+                .map_or(0.0, |v| f64::from(*v))
+        };
+        Some(CycleTiming {
+            cycles: st.cycles,
+            missed_deadlines: st.missed,
+            jitter_median_ns: pick(0.5),
+            jitter_p99_ns: pick(0.99),
+            jitter_max_ns: j.last().map_or(0.0, |v| f64::from(*v)),
+        })
+    }
+}
+
+type Group<S, DC> = SubDeviceGroup<MAX_SUBDEVICES, PDI_LEN, DefaultLock, S, DC>;
+
+async fn bring_up(
+    md: &MainDevice<'static>,
+    d: &DriveDescription,
+    period_s: f64,
+    shared: &Shared,
+    ready: &std::sync::mpsc::Sender<Result<(), String>>,
+) -> Result<(), String> {
+    let mut group = md
+        .init_single_group::<MAX_SUBDEVICES, PDI_LEN>(ethercrab::std::ethercat_now)
+        .await
+        .map_err(|e| format!("INIT -> PRE-OP: {e}"))?;
+    // The bus must be what the description says, drive by drive.
+    let found: Vec<(String, u32, u32, bool)> = group
+        .iter(md)
+        .map(|s| {
+            let id = s.identity();
+            (
+                s.name().to_string(),
+                id.vendor_id,
+                id.product_id,
+                s.dc_support().any(),
+            )
+        })
+        .collect();
+    let want = AXES + d.bus.other_subdevices;
+    if found.len() != want {
+        let names: Vec<String> = found.iter().map(|f| f.0.clone()).collect();
+        return Err(format!(
+            "found {} SubDevices ({}) but the drive description expects {AXES} drives and {} others",
+            found.len(),
+            names.join(", "),
+            d.bus.other_subdevices
+        ));
+    }
+    for i in 0..AXES {
+        let e = d.axis(i);
+        let Some((name, vendor, product, _)) = found.get(e.bus_position) else {
+            return Err(format!(
+                "slider {}: no SubDevice at bus position {}",
+                e.slider, e.bus_position
+            ));
+        };
+        let ok = (e.name.is_empty() || &e.name == name)
+            && (e.vendor_id == 0 || e.vendor_id == *vendor)
+            && (e.product_id == 0 || e.product_id == *product);
+        if !ok {
+            return Err(format!(
+                "slider {}: bus position {} holds `{name}` (vendor {vendor:#x}, product \
+                 {product:#x}) but the description expects `{}` (vendor {:#x}, product {:#x})",
+                e.slider, e.bus_position, e.name, e.vendor_id, e.product_id
+            ));
+        }
+    }
+    // PRE-OP: PDO mapping and CSP over CoE.
+    for i in 0..AXES {
+        let e = d.axis(i);
+        let sd = group
+            .subdevice(md, e.bus_position)
+            .map_err(|err| format!("slider {}: {err}", e.slider))?;
+        for w in d.startup_sdos(i, period_s) {
+            let r = match w.value.len() {
+                1 => sd.sdo_write(w.index, w.sub, w.value[0]).await,
+                2 => {
+                    sd.sdo_write(w.index, w.sub, u16::from_le_bytes([w.value[0], w.value[1]]))
+                        .await
+                }
+                _ => {
+                    let b = [w.value[0], w.value[1], w.value[2], w.value[3]];
+                    sd.sdo_write(w.index, w.sub, u32::from_le_bytes(b)).await
+                }
+            };
+            r.map_err(|err| {
+                format!(
+                    "slider {}: SDO write {:#06x}:{}: {err}",
+                    e.slider, w.index, w.sub
+                )
+            })?;
+        }
+    }
+    let dc = d.bus.distributed_clocks
+        && (0..AXES).all(|i| found[d.axis(i).bus_position].3);
+    if dc {
+        let positions: Vec<usize> = (0..AXES).map(|i| d.axis(i).bus_position).collect();
+        for (k, mut sd) in group.iter_mut(md).enumerate() {
+            if positions.contains(&k) {
+                sd.set_dc_sync(DcSync::Sync0);
+            }
+        }
+        let group = group
+            .into_pre_op_pdi(md)
+            .await
+            .map_err(|e| format!("PRE-OP (PDI): {e}"))?;
+        let period = Duration::from_secs_f64(period_s);
+        let group = group
+            .configure_dc_sync(
+                md,
+                DcConfiguration {
+                    start_delay: Duration::from_millis(100),
+                    sync0_period: period,
+                    // Frames go out half a period before SYNC0 latches them.
+                    sync0_shift: period / 2,
+                },
+            )
+            .await
+            .map_err(|e| format!("distributed clocks: {e}"))?;
+        let group = group
+            .into_safe_op(md)
+            .await
+            .map_err(|e| format!("PRE-OP -> SAFE-OP: {e}"))?;
+        let group = group
+            .request_into_op(md)
+            .await
+            .map_err(|e| format!("SAFE-OP -> OP: {e}"))?;
+        cycle(md, group, d, period_s, shared, ready).await
+    } else {
+        let group = group
+            .into_safe_op(md)
+            .await
+            .map_err(|e| format!("PRE-OP -> SAFE-OP: {e}"))?;
+        let group = group
+            .request_into_op(md)
+            .await
+            .map_err(|e| format!("SAFE-OP -> OP: {e}"))?;
+        cycle(md, group, d, period_s, shared, ready).await
+    }
+}
+
+/// Sleeps until `t`: coarse sleep, then a spin for the last 200 us.
+fn sleep_until(t: Instant) {
+    let now = Instant::now();
+    if t > now + Duration::from_micros(200) {
+        std::thread::sleep(t - now - Duration::from_micros(200));
+    }
+    while Instant::now() < t {
+        std::hint::spin_loop();
+    }
+}
+
+async fn cycle<DC>(
+    md: &MainDevice<'static>,
+    group: Group<Op, DC>,
+    d: &DriveDescription,
+    period_s: f64,
+    shared: &Shared,
+    ready: &std::sync::mpsc::Sender<Result<(), String>>,
+) -> Result<(), String> {
+    let period = Duration::from_secs_f64(period_s);
+    let (rx_len, tx_len) = (d.pdo.rx_len(), d.pdo.tx_len());
+    for i in 0..AXES {
+        let e = d.axis(i);
+        let sd = group.subdevice(md, e.bus_position).map_err(|x| x.to_string())?;
+        let io = sd.io_raw();
+        if io.outputs().len() != rx_len || io.inputs().len() != tx_len {
+            return Err(format!(
+                "slider {}: the drive maps {} output and {} input bytes, the description {} and {}",
+                e.slider,
+                io.outputs().len(),
+                io.inputs().len(),
+                rx_len,
+                tx_len
+            ));
+        }
+    }
+    // SAFE-OP -> OP completes while process data flows.
+    let deadline = Instant::now() + Duration::from_secs_f64(d.bus.transition_timeout_s);
+    loop {
+        let t = Instant::now();
+        let r = group.tx_rx(md).await.map_err(|e| format!("SAFE-OP -> OP: {e}"))?;
+        if r.all_op() {
+            break;
+        }
+        if t > deadline {
+            return Err(format!(
+                "SAFE-OP -> OP: not all SubDevices in OP after {} s: {:?}",
+                d.bus.transition_timeout_s, r.subdevice_states
+            ));
+        }
+        sleep_until(t + period);
+    }
+    {
+        let mut st = shared.state.lock().map_err(|_| "poisoned".to_string())?;
+        st.outputs = std::array::from_fn(|_| vec![0; rx_len]);
+        st.inputs = std::array::from_fn(|_| vec![0; tx_len]);
+    }
+    let _ = ready.send(Ok(()));
+    let t0 = Instant::now();
+    let mut k: u32 = 0;
+    loop {
+        k += 1;
+        let scheduled = t0 + period * k;
+        sleep_until(scheduled);
+        let late_ns = Instant::now().duration_since(scheduled).as_nanos() as f64;
+        let late = late_ns > period.as_nanos() as f64;
+        if late {
+            // Re-anchor on the schedule instead of bursting to catch up.
+            k += (late_ns / period.as_nanos() as f64) as u32;
+        }
+        {
+            let st = shared.state.lock().map_err(|_| "poisoned".to_string())?;
+            if st.stop {
+                break;
+            }
+            for i in 0..AXES {
+                let sd = group
+                    .subdevice(md, d.axis(i).bus_position)
+                    .map_err(|x| x.to_string())?;
+                sd.outputs_raw_mut().copy_from_slice(&st.outputs[i]);
+            }
+        }
+        let r = group.tx_rx(md).await;
+        let mut st = shared.state.lock().map_err(|_| "poisoned".to_string())?;
+        st.stale = r.is_err();
+        if r.is_ok() {
+            for i in 0..AXES {
+                let sd = group
+                    .subdevice(md, d.axis(i).bus_position)
+                    .map_err(|x| x.to_string())?;
+                st.inputs[i].copy_from_slice(&sd.inputs_raw());
+            }
+        }
+        st.late = late;
+        st.cycles += 1;
+        st.missed += u64::from(late);
+        if st.jitter_ns.len() < MAX_JITTER_SAMPLES {
+            st.jitter_ns.push(late_ns as f32);
+        }
+        st.seq += 1;
+        drop(st);
+        shared.cv.notify_all();
+    }
+    // Back to INIT, best effort: the drives are already disabled by the backend.
+    if let Ok(g) = group.into_safe_op(md).await {
+        if let Ok(g) = g.into_pre_op(md).await {
+            let _ = g.into_init(md).await;
+        }
+    }
+    Ok(())
+}
