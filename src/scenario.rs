@@ -176,7 +176,10 @@ pub enum BackendChoice {
 
 impl Scenario {
     /// The backend `choice` names, not yet supervised.
-    pub fn backend_of(&self, choice: &BackendChoice) -> Result<Box<dyn ServoBackend>, ScenarioError> {
+    pub fn backend_of(
+        &self,
+        choice: &BackendChoice,
+    ) -> Result<Box<dyn ServoBackend>, ScenarioError> {
         let t = self.config.run.control_period_s;
         Ok(match choice {
             BackendChoice::Plant => self.backend()?,

@@ -5,6 +5,8 @@ mod common;
 
 use common::ideal::IdealBackend;
 use common::shipped;
+use sp120::backend::drives::DriveDescription;
+use sp120::backend::emulated::emulated_drives;
 use sp120::backend::{AxisCommand, AxisCommands, BackendError, Lifecycle, ServoBackend};
 use sp120::config::Config;
 use sp120::kinematics::inverse;
@@ -43,7 +45,31 @@ fn backends() -> Vec<(&'static str, Factory)> {
                 ) as Box<dyn ServoBackend>
             }),
         ),
+        (
+            "emulated",
+            Box::new(|c: &Config, p: &Platform| {
+                Box::new(
+                    emulated_drives(
+                        p,
+                        DriveDescription::shipped().unwrap(),
+                        c.run.control_period_s,
+                        &p.cockpit.home,
+                    )
+                    .unwrap(),
+                ) as Box<dyn ServoBackend>
+            }),
+        ),
     ]
+}
+
+/// How exactly a backend reports a position: simulators to rounding, drives to half an encoder
+/// count.
+fn resolution_m(name: &str) -> f64 {
+    if name == "emulated" {
+        0.5 / DriveDescription::shipped().unwrap().axis(0).counts_per_m
+    } else {
+        1e-9
+    }
 }
 
 fn hold(states: &sp120::backend::AxisStates) -> AxisCommands {
@@ -93,7 +119,7 @@ fn starts_at_the_home_pose_with_finite_states() {
         let home = inverse(p, &p.cockpit.home).unwrap().sliders_m;
         for i in 0..6 {
             assert!(
-                (s[i].position_m - home[i]).abs() < 1e-9,
+                (s[i].position_m - home[i]).abs() <= resolution_m(name) + 1e-12,
                 "{name} axis {}",
                 i + 1
             );

@@ -116,13 +116,15 @@ impl<B: ProcessBus> Cia402Drives<B> {
         loop {
             let mut all = true;
             for i in 0..AXES {
-                let cw = self.drivers[i].step(self.inputs[i].statusword).map_err(|e| {
-                    self.err(format!(
-                        "axis {}: {e} (error code 0x603F = {:#06x})",
-                        i + 1,
-                        self.inputs[i].error_code
-                    ))
-                })?;
+                let cw = self.drivers[i]
+                    .step(self.inputs[i].statusword)
+                    .map_err(|e| {
+                        self.err(format!(
+                            "axis {}: {e} (error code 0x603F = {:#06x})",
+                            i + 1,
+                            self.inputs[i].error_code
+                        ))
+                    })?;
                 all &= self.drivers[i].reached();
                 let o = &mut self.outputs[i];
                 o.controlword = cw;
@@ -239,13 +241,15 @@ impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
         check_commands(self.bus.name(), commands, &self.strokes)?;
         let mut counts = [0i32; AXES];
         for (i, c) in commands.iter().enumerate() {
-            counts[i] = self.description.axis(i).counts(c.position_m).ok_or_else(|| {
-                BackendError::InvalidCommand {
+            counts[i] = self
+                .description
+                .axis(i)
+                .counts(c.position_m)
+                .ok_or_else(|| BackendError::InvalidCommand {
                     backend: self.bus.name().to_string(),
                     axis: i + 1,
                     reason: format!("{} m does not fit the drive's counts", c.position_m),
-                }
-            })?;
+                })?;
         }
         for (i, c) in commands.iter().enumerate() {
             let d = self.description.axis(i);
@@ -259,7 +263,11 @@ impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
             let r = self.drivers[i].step(self.inputs[i].statusword);
             let left = !self.drivers[i].reached();
             if let Err(e) = r.as_ref() {
-                let e = self.err(format!("axis {}: {e} (error code 0x603F = {:#06x})", i + 1, self.inputs[i].error_code));
+                let e = self.err(format!(
+                    "axis {}: {e} (error code 0x603F = {:#06x})",
+                    i + 1,
+                    self.inputs[i].error_code
+                ));
                 return Err(self.fail(e));
             }
             if left && !self.health.stale_feedback {

@@ -152,7 +152,10 @@ impl DriveDescription {
         if self.drive.len() != AXES {
             return Err(bad(
                 "drive".into(),
-                format!("lists {} drives; the platform has {AXES} sliders", self.drive.len()),
+                format!(
+                    "lists {} drives; the platform has {AXES} sliders",
+                    self.drive.len()
+                ),
             ));
         }
         for (k, d) in self.drive.iter().enumerate() {
@@ -161,7 +164,10 @@ impl DriveDescription {
                 return Err(bad(f("slider"), format!("{} is not 1..{AXES}", d.slider)));
             }
             if self.drive.iter().filter(|e| e.slider == d.slider).count() > 1 {
-                return Err(bad(f("slider"), format!("slider {} listed twice", d.slider)));
+                return Err(bad(
+                    f("slider"),
+                    format!("slider {} listed twice", d.slider),
+                ));
             }
             if self
                 .drive
@@ -207,7 +213,11 @@ impl DriveDescription {
         let d = self.axis(i);
         let w = |index, sub, value: Vec<u8>| SdoWrite { index, sub, value };
         let mut v = vec![
-            w(objects::MODES_OF_OPERATION, 0, vec![objects::MODE_CSP as u8]),
+            w(
+                objects::MODES_OF_OPERATION,
+                0,
+                vec![objects::MODE_CSP as u8],
+            ),
             w(
                 objects::FOLLOWING_ERROR_WINDOW,
                 0,
@@ -298,7 +308,10 @@ mod tests {
             let c = e.counts(0.123_456).unwrap();
             // Half a count of error at most.
             assert!((e.position_m(c) - 0.123_456).abs() <= 0.5 / e.counts_per_m);
-            assert_eq!(e.torque_per_mille(e.rated_force_n), 1000 * i16::from(e.direction));
+            assert_eq!(
+                e.torque_per_mille(e.rated_force_n),
+                1000 * i16::from(e.direction)
+            );
         }
         // 2 + 5 mapped rx entries + 7 tx: each direction 5 + n writes; 4 mode writes + 2 period.
         assert_eq!(d.startup_sdos(0, 0.01).len(), 6 + (5 + 5) + (5 + 7));

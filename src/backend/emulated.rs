@@ -96,9 +96,8 @@ pub fn emulated_drives(
             .counts(ik.sliders_m[i])
             .ok_or_else(|| fault(format!("axis {}: start outside the counts", i + 1)))?;
         // Limit switches at the stroke ends, in counts (direction flips their order).
-        let ends = [s.stroke_m[0], s.stroke_m[1]].map(|p| {
-            d.zero_offset_counts as f64 + f64::from(d.direction) * p * cpm
-        });
+        let ends = [s.stroke_m[0], s.stroke_m[1]]
+            .map(|p| d.zero_offset_counts as f64 + f64::from(d.direction) * p * cpm);
         let limits = [ends[0].min(ends[1]), ends[0].max(ends[1])];
         let mass = s.moving_mass_kg.max(1e-3);
         drives.push(EmulatedDrive::new(

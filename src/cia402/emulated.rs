@@ -26,7 +26,8 @@ pub enum InjectedFault {
     FaultOnEnable,
     /// The axis jams: it stops moving, so the following error grows until the drive faults.
     FollowingError,
-    /// The next `n` frames are lost: outputs are not applied and inputs not refreshed.
+    /// The next `n` frames in operation enabled are lost: outputs are not applied and inputs
+    /// not refreshed.
     LostFrames(u32),
     /// The positive limit switch trips.
     LimitSwitch,
@@ -143,13 +144,17 @@ impl EmulatedDrive {
         period_s: f64,
     ) -> Result<bool, PdoError> {
         let o = mapping.unpack_outputs(outputs)?;
-        if self.lost_frames > 0 {
+        if self.lost_frames > 0 && self.state == DriveState::OperationEnabled {
             self.lost_frames -= 1;
             // The drive still moves on its last target; the master sees nothing new.
             self.advance(self.target, 0.0, period_s);
             return Ok(false);
         }
-        if mapping.rx.iter().any(|e| e.index == objects::MODES_OF_OPERATION) {
+        if mapping
+            .rx
+            .iter()
+            .any(|e| e.index == objects::MODES_OF_OPERATION)
+        {
             self.mode = o.mode;
         }
         self.command(o.controlword);
@@ -177,7 +182,10 @@ impl EmulatedDrive {
     }
 
     fn fault(&mut self, code: u16) {
-        if !matches!(self.state, DriveState::Fault | DriveState::FaultReactionActive) {
+        if !matches!(
+            self.state,
+            DriveState::Fault | DriveState::FaultReactionActive
+        ) {
             self.error_code = code;
             self.state = DriveState::FaultReactionActive;
         }
@@ -185,7 +193,8 @@ impl EmulatedDrive {
 
     fn command(&mut self, cw: u16) {
         use DriveState::*;
-        let rising_reset = cw & control::FAULT_RESET != 0 && self.last_cw & control::FAULT_RESET == 0;
+        let rising_reset =
+            cw & control::FAULT_RESET != 0 && self.last_cw & control::FAULT_RESET == 0;
         self.last_cw = cw;
         let cmd = decode_command(cw);
         self.state = match (self.state, cmd) {

@@ -119,7 +119,9 @@ impl AxisDriver {
             (FaultReactionActive, Target::ResetFault) | (NotReadyToSwitchOn, _) => {
                 control::DISABLE_VOLTAGE
             }
-            (Fault | FaultReactionActive, _) => return Err(Cia402Error::Fault { state, target: t }),
+            (Fault | FaultReactionActive, _) => {
+                return Err(Cia402Error::Fault { state, target: t })
+            }
             (SwitchOnDisabled, Target::Enabled) => control::SHUTDOWN,
             (ReadyToSwitchOn, Target::Enabled) => control::SWITCH_ON_CMD,
             (SwitchedOn, Target::Enabled) => control::ENABLE_OPERATION_CMD,

@@ -126,7 +126,11 @@ const TX_KNOWN: &[(u16, u8, &str)] = &[
 impl PdoMapping {
     /// The mapping the shipped drive description uses: everything CSP needs.
     pub fn csp_default() -> Self {
-        let e = |index, bits| PdoEntry { index, sub: 0, bits };
+        let e = |index, bits| PdoEntry {
+            index,
+            sub: 0,
+            bits,
+        };
         Self {
             rx: RX_KNOWN.iter().map(|&(i, b, _)| e(i, b)).collect(),
             tx: TX_KNOWN.iter().map(|&(i, b, _)| e(i, b)).collect(),

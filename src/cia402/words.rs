@@ -72,7 +72,8 @@ pub mod control {
     /// Switch on: to switched on.
     pub const SWITCH_ON_CMD: u16 = SWITCH_ON | ENABLE_VOLTAGE | QUICK_STOP;
     /// Enable operation: to operation enabled.
-    pub const ENABLE_OPERATION_CMD: u16 = SWITCH_ON | ENABLE_VOLTAGE | QUICK_STOP | ENABLE_OPERATION;
+    pub const ENABLE_OPERATION_CMD: u16 =
+        SWITCH_ON | ENABLE_VOLTAGE | QUICK_STOP | ENABLE_OPERATION;
     /// Disable operation: operation enabled to switched on.
     pub const DISABLE_OPERATION: u16 = SWITCH_ON_CMD;
     /// Disable voltage: to switch on disabled.
@@ -168,7 +169,8 @@ mod tests {
             Fault,
         ] {
             // Voltage enabled, remote and target reached do not change the state.
-            let sw = encode_state(s) | status::VOLTAGE_ENABLED | status::REMOTE | status::TARGET_REACHED;
+            let sw =
+                encode_state(s) | status::VOLTAGE_ENABLED | status::REMOTE | status::TARGET_REACHED;
             assert_eq!(decode_state(sw), s, "{sw:#06x}");
         }
     }

@@ -72,13 +72,21 @@ impl SupervisorSettings {
     /// Range checks, naming the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("supervisor.stroke_margin_m", self.stroke_margin_m, true)?;
-        positive("supervisor.velocity_fraction", self.velocity_fraction, false)?;
+        positive(
+            "supervisor.velocity_fraction",
+            self.velocity_fraction,
+            false,
+        )?;
         positive(
             "supervisor.max_acceleration_m_s2",
             self.max_acceleration_m_s2,
             false,
         )?;
-        positive("supervisor.following_error_m", self.following_error_m, false)?;
+        positive(
+            "supervisor.following_error_m",
+            self.following_error_m,
+            false,
+        )?;
         positive(
             "supervisor.soft_start_velocity_fraction",
             self.soft_start_velocity_fraction,

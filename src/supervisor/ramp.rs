@@ -38,13 +38,7 @@ enum Kind {
 impl Ramp {
     /// A straight line in slider space from `from` to `to`, with the largest axis moving under
     /// `v_max` and `a_max` (so every axis does), sampled at `period_s`.
-    pub fn line(
-        from: [f64; AXES],
-        to: [f64; AXES],
-        v_max: f64,
-        a_max: f64,
-        period_s: f64,
-    ) -> Self {
+    pub fn line(from: [f64; AXES], to: [f64; AXES], v_max: f64, a_max: f64, period_s: f64) -> Self {
         let distance_m = (0..AXES)
             .map(|i| (to[i] - from[i]).abs())
             .fold(0.0, f64::max);
@@ -76,12 +70,7 @@ impl Ramp {
 
     /// A controlled stop from `from` moving at `velocity_m_s`: every axis decelerates
     /// uniformly so all come to rest together, the fastest at `a_max`.
-    pub fn stop(
-        from: [f64; AXES],
-        velocity_m_s: [f64; AXES],
-        a_max: f64,
-        period_s: f64,
-    ) -> Self {
+    pub fn stop(from: [f64; AXES], velocity_m_s: [f64; AXES], a_max: f64, period_s: f64) -> Self {
         let v = velocity_m_s.iter().map(|v| v.abs()).fold(0.0, f64::max);
         let total_s = v / a_max;
         Self {

@@ -301,7 +301,6 @@ impl ServoBackend for Supervised {
         if self.inner.lifecycle() != Lifecycle::Active {
             return Ok(s);
         }
-        self.watch(self.inner.cycle_health())?;
         if let Err(b) = self.limits.check_states(&s, Some(&self.prev)) {
             return Err(self.trip_on(b));
         }
@@ -339,7 +338,8 @@ impl ServoBackend for Supervised {
         self.prev = std::array::from_fn(|i| commands[i].position_m);
         self.last = *commands;
         self.cycle += 1;
-        Ok(())
+        // The exchange happened in this write: count its health once.
+        self.watch(self.inner.cycle_health())
     }
 
     fn truth(&self) -> Option<PlantTruth> {

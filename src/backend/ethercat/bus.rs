@@ -135,7 +135,10 @@ impl ProcessBus for EthercatBus {
             return Err(self.err("the bus is not started".into()));
         };
         let timeout = Duration::from_secs_f64(3.0 * self.period_s) + Duration::from_millis(100);
-        let mut st = shared.state.lock().map_err(|_| self.err("poisoned".into()))?;
+        let mut st = shared
+            .state
+            .lock()
+            .map_err(|_| self.err("poisoned".into()))?;
         st.outputs.clone_from(outputs);
         let seq = st.seq;
         let (st, t) = shared
@@ -258,8 +261,7 @@ async fn bring_up(
             })?;
         }
     }
-    let dc = d.bus.distributed_clocks
-        && (0..AXES).all(|i| found[d.axis(i).bus_position].3);
+    let dc = d.bus.distributed_clocks && (0..AXES).all(|i| found[d.axis(i).bus_position].3);
     if dc {
         let positions: Vec<usize> = (0..AXES).map(|i| d.axis(i).bus_position).collect();
         for (k, mut sd) in group.iter_mut(md).enumerate() {
@@ -329,7 +331,9 @@ async fn cycle<DC>(
     let (rx_len, tx_len) = (d.pdo.rx_len(), d.pdo.tx_len());
     for i in 0..AXES {
         let e = d.axis(i);
-        let sd = group.subdevice(md, e.bus_position).map_err(|x| x.to_string())?;
+        let sd = group
+            .subdevice(md, e.bus_position)
+            .map_err(|x| x.to_string())?;
         let io = sd.io_raw();
         if io.outputs().len() != rx_len || io.inputs().len() != tx_len {
             return Err(format!(
@@ -346,7 +350,10 @@ async fn cycle<DC>(
     let deadline = Instant::now() + Duration::from_secs_f64(d.bus.transition_timeout_s);
     loop {
         let t = Instant::now();
-        let r = group.tx_rx(md).await.map_err(|e| format!("SAFE-OP -> OP: {e}"))?;
+        let r = group
+            .tx_rx(md)
+            .await
+            .map_err(|e| format!("SAFE-OP -> OP: {e}"))?;
         if r.all_op() {
             break;
         }

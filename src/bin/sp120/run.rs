@@ -7,9 +7,9 @@ use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
+use sp120::backend::drives::DriveDescription;
 use sp120::config::Config;
 use sp120::run::{run_closed_loop, CycleFrame, RunObserver, RunSummary};
-use sp120::backend::drives::DriveDescription;
 use sp120::scenario::{BackendChoice, CamReport, Scenario};
 use sp120::supervisor::SupervisorReport;
 
@@ -186,6 +186,7 @@ impl RunObserver for Progress {
 }
 
 /// Runs one controller on a built scenario.
+#[allow(dead_code)] // the plant-only entry point other subcommands call
 pub fn run_scenario(
     scenario: &Scenario,
     controller: sp120::controller::ControllerKind,
