@@ -1,4 +1,5 @@
 //! The safety supervisor and the CiA 402 drives, without hardware.
+#![allow(clippy::needless_range_loop)] // axis loops index several arrays at once
 
 mod common;
 

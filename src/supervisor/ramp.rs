@@ -152,6 +152,7 @@ impl Iterator for Ramp {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
 
