@@ -118,6 +118,8 @@ pub struct Config {
     pub plant: crate::plant::PlantSettings,
     /// Robustness analysis of one slider (Section 4.2).
     pub robust: crate::robust::RobustSettings,
+    /// The safety supervisor every backend runs behind.
+    pub supervisor: crate::supervisor::SupervisorSettings,
 }
 
 impl Config {
@@ -195,6 +197,7 @@ impl Config {
         self.plant.model.validate()?;
         self.robust.validate()?;
         self.plant.rapier.validate()?;
+        self.supervisor.validate()?;
         Ok(())
     }
 }

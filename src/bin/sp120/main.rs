@@ -2,6 +2,7 @@
 
 mod common;
 mod compare;
+mod drives;
 mod kin;
 mod regress;
 mod robust;
@@ -33,6 +34,8 @@ enum Command {
     Regress(regress::RegressArgs),
     /// Robustness of one slider (Section 4.2): Tables 1-2 beside the paper, Figs. 10-11, Fig. 17.
     Robust(robust::RobustArgs),
+    /// Scan an EtherCAT bus and list its SubDevices (needs raw-socket rights).
+    Drives(drives::DrivesArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -50,6 +53,7 @@ fn main() -> std::process::ExitCode {
             Ok(code) => return code,
             Err(e) => Err(e),
         },
+        Command::Drives(args) => drives::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
