@@ -36,6 +36,7 @@ pub mod motion;
 pub mod plan;
 pub mod plant;
 pub mod platform;
+pub mod recording;
 pub mod report;
 pub mod robust;
 pub mod run;

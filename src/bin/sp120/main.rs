@@ -2,7 +2,9 @@
 
 mod common;
 mod kin;
+mod record;
 mod run;
+mod signal;
 
 use clap::{Parser, Subcommand};
 
@@ -23,6 +25,8 @@ enum Command {
     Fk(kin::FkArgs),
     /// Run a scenario's closed loop headless and print its summary.
     Run(run::RunArgs),
+    /// Serve an .rrd recording (gRPC + web viewer) for remote viewing and print the URL.
+    View(record::ViewArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -31,6 +35,7 @@ fn main() -> std::process::ExitCode {
         Command::Kin(args) => kin::run_kin(&args),
         Command::Fk(args) => kin::run_fk(&args),
         Command::Run(args) => run::run(&args),
+        Command::View(args) => record::run_view(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -8,6 +8,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use sp120::config::Config;
+use sp120::recording;
 use sp120::run::{run_closed_loop, CycleFrame, RunObserver, RunSummary};
 use sp120::scenario::{CamReport, Scenario};
 
@@ -42,6 +43,8 @@ pub struct RunArgs {
     pub summary: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub record: crate::record::RecordArgs,
 }
 
 /// A run's summary with the scenario facts around it.
@@ -196,20 +199,141 @@ pub fn run_scenario(
     })
 }
 
+/// `sp120 run`: the run, its recording, and the summary.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    // First, so a signal at any time after start-up ends the run cleanly.
+    let stop = crate::signal::stop_flag()?;
     let config = load_config(&args.model, args.scenario.as_deref(), &overrides(args)?)?;
     let platform = args.model.platform(&config)?;
     let scenario = Scenario::build(config, platform)?;
+    let sinks = args.record.sinks()?;
     let mut progress = Progress::new(scenario.plan.len() - 1, &scenario.controller.label());
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let report = run_scenario(&scenario, scenario.controller, &mut progress, &stop);
-    progress.finish();
-    let report = report?;
+    let report = if sinks.any() {
+        record_run(args, &scenario, &sinks, &mut progress, stop)?
+    } else {
+        let report = run_scenario(&scenario, scenario.controller, &mut progress, stop);
+        progress.finish();
+        report?
+    };
     print_summary(&report);
+    if report.summary.stopped_early {
+        eprintln!(
+            "stopped early on request after {} cycles",
+            report.summary.cycles
+        );
+    }
     if let Some(path) = &args.summary {
         write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
     }
     Ok(())
+}
+
+/// A run with its recording: the file is completed (and a failed run's recording kept, with
+/// the failure as its last event) before the run's error is returned.
+fn record_run(
+    args: &RunArgs,
+    scenario: &Scenario,
+    sinks: &recording::SinkOptions,
+    progress: &mut Progress,
+    stop: &'static std::sync::atomic::AtomicBool,
+) -> anyhow::Result<RunReport> {
+    let (urdf, urdf_name) = crate::record::urdf_text(&args.model)?;
+    let name = format!(
+        "{} / {}",
+        scenario.config.run.name,
+        scenario.controller.label()
+    );
+    let scene = recording::Scene::from_urdf(&scenario.platform, &urdf, &urdf_name)?;
+    for s in &scene.skipped {
+        eprintln!("warning: recording: {s}");
+    }
+    let session = recording::Session::open(sinks, &name)?;
+    if let Some(s) = session.serving() {
+        crate::record::print_serving(s);
+    }
+    recording::blueprint::send(session.stream())?;
+    let limits = scenario.force_limits_n();
+    scene.log(
+        session.stream(),
+        &scenario.platform,
+        &platform_info(scenario, &urdf_name),
+    )?;
+    let mut recorder = recording::Recorder::new(
+        session.stream().clone(),
+        &scenario.platform,
+        scene,
+        limits,
+        scenario.plan.period_s(),
+        scenario.plan.end_s(),
+        recording::RecorderOptions {
+            batch_cycles: args.record.batch_cycles,
+        },
+    )?;
+    let report = {
+        let mut tee = crate::record::Tee(progress, &mut recorder);
+        run_scenario(scenario, scenario.controller, &mut tee, stop)
+    };
+    progress.finish();
+    let end = match &report {
+        Ok(r) if r.summary.stopped_early => recording::RunEnd::Stopped,
+        Ok(_) => recording::RunEnd::Completed,
+        Err(e) => recording::RunEnd::Failed(format!("{e:#}")),
+    };
+    recorder.finish(&end)?;
+    drop(recorder);
+    let finished = session.finish()?;
+    for w in &finished.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some((path, summary)) = &finished.file {
+        eprintln!(
+            "recording: {} ({} entities, {} cycles)",
+            path.display(),
+            summary.entities.len(),
+            summary
+                .entities
+                .get(recording::schema::COCKPIT)
+                .map_or(0, |e| e.count(recording::schema::TIMELINE_CYCLE))
+        );
+    }
+    let report = report?;
+    if let Some(live) = finished.live {
+        if let Some(s) = &sinks.serve {
+            crate::record::print_serving(s);
+        }
+        eprintln!("run finished; still serving, press Ctrl-C to stop");
+        crate::signal::wait_for_stop(stop);
+        drop(live);
+    }
+    Ok(report)
+}
+
+/// The static platform table of a recording (Markdown).
+fn platform_info(scenario: &Scenario, urdf: &str) -> String {
+    let p = &scenario.platform;
+    let limits = scenario.force_limits_n();
+    let mut s = format!(
+        "# SP-120: {} ({})\n\nURDF `{urdf}`, control period {} s, {} cycles planned.\n\n\
+         | axis | guideway | stroke (m) | force limit F_max (N) | effort rating (N) | velocity rating (m/s) |\n\
+         |---|---|---|---|---|---|\n",
+        scenario.config.run.name,
+        scenario.controller.label(),
+        scenario.plan.period_s(),
+        scenario.plan.len() - 1
+    );
+    for (i, sl) in p.sliders.iter().enumerate() {
+        s.push_str(&format!(
+            "| {} | {} | [{:.4}, {:.4}] | {:.0} | {:.0} | {:.2} |\n",
+            i + 1,
+            sl.guideway + 1,
+            sl.stroke_m[0],
+            sl.stroke_m[1],
+            limits[i],
+            sl.effort_rating_n,
+            sl.velocity_rating_m_s
+        ));
+    }
+    s
 }
 
 /// Prints a run's summary as a readable table.

@@ -1,0 +1,155 @@
+//! The recording options of `sp120 run` and the `sp120 view` command.
+
+use std::net::IpAddr;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::Args;
+use sp120::recording::{self, ServeOptions, SinkOptions};
+use sp120::run::{CycleFrame, RunObserver};
+
+use crate::common::ModelArgs;
+
+/// The file `sp120 run` records to when no sink is given.
+pub const DEFAULT_RRD: &str = "sp120.rrd";
+
+/// Where `sp120 run` sends its recording.
+#[derive(Debug, Args, Clone)]
+pub struct RecordArgs {
+    /// Write the recording to this .rrd file (default: sp120.rrd when no viewer sink is given).
+    #[arg(long, value_name = "FILE.rrd", conflicts_with = "no_record")]
+    pub out: Option<PathBuf>,
+    /// Do not record at all.
+    #[arg(long)]
+    pub no_record: bool,
+    /// Spawn a local Rerun viewer (`rerun` on the PATH, needs a display) and stream to it.
+    #[arg(long, conflicts_with = "no_record")]
+    pub spawn: bool,
+    /// Stream live to a viewer's gRPC endpoint, e.g. rerun+http://127.0.0.1:9876/proxy.
+    #[arg(long, value_name = "URL", conflicts_with = "no_record")]
+    pub connect: Option<String>,
+    /// Host a gRPC server and the web viewer; after the run keep serving until Ctrl-C.
+    #[arg(long, conflicts_with = "no_record")]
+    pub serve: bool,
+    /// Cycles buffered per batch sent to the sinks: the latency of a live viewer against the
+    /// file size (see `RecorderOptions`).
+    #[arg(long, value_name = "N", default_value_t = sp120::recording::RecorderOptions::default().batch_cycles)]
+    pub batch_cycles: usize,
+    #[command(flatten)]
+    pub bind: BindArgs,
+}
+
+/// The address and ports of a hosted server.
+#[derive(Debug, Args, Clone)]
+pub struct BindArgs {
+    /// Address the servers bind to (default loopback; 0.0.0.0 serves every interface).
+    #[arg(long, value_name = "ADDR", default_value = "127.0.0.1")]
+    pub bind: IpAddr,
+    /// gRPC port.
+    #[arg(long, value_name = "PORT", default_value_t = recording::sink::DEFAULT_GRPC_PORT)]
+    pub grpc_port: u16,
+    /// Web viewer port.
+    #[arg(long, value_name = "PORT", default_value_t = recording::sink::DEFAULT_WEB_PORT)]
+    pub web_port: u16,
+}
+
+impl BindArgs {
+    fn serve(&self) -> ServeOptions {
+        ServeOptions {
+            bind: self.bind,
+            grpc_port: self.grpc_port,
+            web_port: self.web_port,
+        }
+    }
+}
+
+impl RecordArgs {
+    /// The sinks asked for.
+    pub fn sinks(&self) -> anyhow::Result<SinkOptions> {
+        if self.no_record {
+            return Ok(SinkOptions::default());
+        }
+        let live = self.spawn || self.connect.is_some() || self.serve;
+        let file = match &self.out {
+            Some(p) => {
+                anyhow::ensure!(
+                    p.extension().is_some_and(|e| e == "rrd"),
+                    "--out {}: the recording file must end in .rrd",
+                    p.display()
+                );
+                Some(p.clone())
+            }
+            None if !live => Some(PathBuf::from(DEFAULT_RRD)),
+            None => None,
+        };
+        Ok(SinkOptions {
+            file,
+            spawn: self.spawn,
+            connect: self.connect.clone(),
+            serve: self.serve.then(|| self.bind.serve()),
+        })
+    }
+}
+
+/// The URDF text the platform was built from.
+pub fn urdf_text(model: &ModelArgs) -> anyhow::Result<(String, String)> {
+    match &model.urdf {
+        Some(p) => Ok((
+            std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
+            p.display().to_string(),
+        )),
+        None => Ok((
+            sp120::platform::SHIPPED_URDF.to_string(),
+            sp120::platform::SHIPPED_URDF_PATH.to_string(),
+        )),
+    }
+}
+
+/// Prints where to watch a hosted server.
+pub fn print_serving(s: &ServeOptions) {
+    eprintln!("serving the recording:");
+    eprintln!("  web viewer:    {}", s.web_url());
+    eprintln!("  native viewer: rerun --connect {}", s.grpc_url());
+    if s.bind.is_unspecified() {
+        eprintln!("  (HOST is this machine's name or address as seen from the viewer)");
+    }
+}
+
+/// Two observers in turn.
+pub struct Tee<'a>(pub &'a mut dyn RunObserver, pub &'a mut dyn RunObserver);
+
+impl RunObserver for Tee<'_> {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String> {
+        self.0.on_cycle(frame)?;
+        self.1.on_cycle(frame)
+    }
+}
+
+/// Arguments of `sp120 view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The recording to serve.
+    #[arg(value_name = "FILE.rrd")]
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub bind: BindArgs,
+}
+
+/// `sp120 view`: serves a recording until Ctrl-C.
+pub fn run_view(args: &ViewArgs) -> anyhow::Result<()> {
+    let stop = crate::signal::stop_flag()?;
+    let serve = args.bind.serve();
+    let (summary, sink) = recording::serve_file(Path::new(&args.file), &serve)?;
+    eprintln!(
+        "{}: {} messages, {} entities",
+        args.file.display(),
+        summary.messages,
+        summary.entities.len()
+    );
+    print_serving(&serve);
+    println!("{}", serve.web_url());
+    eprintln!("press Ctrl-C to stop");
+    crate::signal::wait_for_stop(stop);
+    drop(sink);
+    Ok(())
+}

@@ -1,0 +1,470 @@
+//! The per-cycle recorder: a [`RunObserver`] that logs every control cycle on the `sim_time`
+//! and `cycle` timelines, and the events (master switches, fallbacks, faults) as text logs.
+//!
+//! Cycles are buffered in columns and sent with `send_columns` every
+//! [`RecorderOptions::batch_cycles`] cycles: one chunk per entity and batch instead of one
+//! `log` call per entity and cycle, which is what keeps the recording's cost a small part of a
+//! run. Events are rare and logged as they happen.
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rerun::{RecordingStream, TimeColumn};
+
+use super::scene::{f32x3, quat, rgba, Scene, MASTER_COLOR};
+use super::schema as path;
+use super::RecordingError;
+use crate::backend::AxisFlags;
+use crate::cam::SolveOutcome;
+use crate::kinematics::{inverse_unchecked, Pose};
+use crate::platform::{Platform, AXES};
+use crate::run::{CycleFrame, RunObserver};
+
+/// Recorder settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecorderOptions {
+    /// Cycles buffered before they are sent (default 250: 2.5 s of a 100 Hz run, which a live
+    /// viewer lags by at most). Every batch costs a chunk header per entity, so smaller batches
+    /// mean bigger files: 50 gives about 11 MB per simulated minute at 100 Hz, 250 about 7.6 MB.
+    pub batch_cycles: usize,
+}
+
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        Self { batch_cycles: 250 }
+    }
+}
+
+/// How a run ended, for the last event of the recording.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEnd {
+    /// The whole plan ran.
+    Completed,
+    /// A stop request (Ctrl-C, SIGTERM) ended it early.
+    Stopped,
+    /// The run failed with this error.
+    Failed(String),
+}
+
+/// Logs a run into a recording stream.
+pub struct Recorder {
+    rec: RecordingStream,
+    platform: Platform,
+    scene: Scene,
+    force_limits_n: [f64; AXES],
+    period_s: f64,
+    plan_end_s: f64,
+    options: RecorderOptions,
+    cols: Columns,
+    master: Option<usize>,
+    flags: [AxisFlags; AXES],
+    last: Option<(usize, f64)>,
+    cycles: usize,
+    switches: usize,
+    fallbacks: usize,
+}
+
+#[derive(Default)]
+struct Columns {
+    cycle: Vec<i64>,
+    time_s: Vec<f64>,
+    cockpit: Vec<([f32; 3], [f32; 4])>,
+    planned: Vec<([f32; 3], [f32; 4])>,
+    sliders: [Vec<([f32; 3], [f32; 4])>; AXES],
+    links: [Vec<([f32; 3], [f32; 4])>; AXES],
+    scalars: Vec<Vec<f64>>,
+    closure: Vec<f64>,
+}
+
+/// The scalar entities, in the order of `Columns::scalars`, with their values per row.
+const SCALARS: [(&str, usize); 13] = [
+    (path::SLIDER_POSITION_ACTUAL, AXES),
+    (path::SLIDER_POSITION_PLANNED, AXES),
+    (path::SLIDER_POSITION_SETPOINT, AXES),
+    (path::LOADS_PREDICTED, AXES),
+    (path::LOADS_MEASURED, AXES),
+    (path::LOADS_LIMIT, 2),
+    (path::MASTER, 1),
+    (path::ERROR_ATTITUDE, 3),
+    (path::ERROR_TRANSLATION, 1),
+    (path::TIME_INDEX_LAG, 1),
+    (path::SATURATION_FORCE, AXES),
+    (path::SATURATION_COMMAND, AXES),
+    (path::TRUTH_CLOSURE_ERROR, 1),
+];
+
+/// Axis colours shared by every six-series plot (RGB).
+pub const AXIS_COLORS: [[u8; 3]; AXES] = [
+    [230, 25, 75],
+    [60, 180, 75],
+    [0, 130, 200],
+    [245, 130, 48],
+    [145, 30, 180],
+    [70, 200, 200],
+];
+
+impl Recorder {
+    /// A recorder on `rec` for `platform`; `force_limits_n` are the drives' limits F_max,i,
+    /// `period_s` the control period and `plan_end_s` the plan's last time (the time-index lag
+    /// is measured against `min((k+1)T, plan_end_s)`, as in the run summary).
+    /// Logs the series styles (names, colours) statically; the scene is logged separately
+    /// with [`Scene::log`].
+    pub fn new(
+        rec: RecordingStream,
+        platform: &Platform,
+        scene: Scene,
+        force_limits_n: [f64; AXES],
+        period_s: f64,
+        plan_end_s: f64,
+        options: RecorderOptions,
+    ) -> Result<Self, RecordingError> {
+        let mut r = Self {
+            rec,
+            platform: platform.clone(),
+            scene,
+            force_limits_n,
+            period_s,
+            plan_end_s,
+            options: RecorderOptions {
+                batch_cycles: options.batch_cycles.max(1),
+            },
+            cols: Columns::default(),
+            master: None,
+            flags: [AxisFlags::default(); AXES],
+            last: None,
+            cycles: 0,
+            switches: 0,
+            fallbacks: 0,
+        };
+        r.cols.scalars = vec![Vec::new(); SCALARS.len()];
+        r.log_styles()?;
+        Ok(r)
+    }
+
+    /// The stream being recorded to.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    /// Cycles, master switches and fallback events recorded so far.
+    pub fn counts(&self) -> (usize, usize, usize) {
+        (self.cycles, self.switches, self.fallbacks)
+    }
+
+    fn log_styles(&self) -> Result<(), RecordingError> {
+        let axes =
+            |prefix: &str| -> Vec<String> { (1..=AXES).map(|i| format!("{prefix}{i}")).collect() };
+        let six = |names: Vec<String>, width: f32| {
+            rerun::SeriesLines::new()
+                .with_names(names)
+                .with_colors(AXIS_COLORS)
+                .with_widths([width; AXES])
+        };
+        self.rec
+            .log_static(path::SLIDER_POSITION_ACTUAL, &six(axes("p"), 2.0))?;
+        self.rec
+            .log_static(path::SLIDER_POSITION_PLANNED, &six(axes("p planned "), 1.0))?;
+        self.rec.log_static(
+            path::SLIDER_POSITION_SETPOINT,
+            &six(axes("p setpoint "), 1.0),
+        )?;
+        self.rec
+            .log_static(path::LOADS_PREDICTED, &six(axes("predicted "), 1.0))?;
+        self.rec
+            .log_static(path::LOADS_MEASURED, &six(axes("measured "), 2.0))?;
+        self.rec.log_static(
+            path::LOADS_LIMIT,
+            &rerun::SeriesLines::new()
+                .with_names(["+F_max", "-F_max"])
+                .with_colors([[200, 0, 0], [200, 0, 0]]),
+        )?;
+        self.rec.log_static(
+            path::MASTER,
+            &rerun::SeriesLines::new()
+                .with_names(["master axis"])
+                .with_colors([MASTER_COLOR[..3].try_into().unwrap_or([255, 0, 255])])
+                .with_widths([2.0]),
+        )?;
+        self.rec.log_static(
+            path::ERROR_ATTITUDE,
+            &rerun::SeriesLines::new()
+                .with_names(["roll", "pitch", "yaw"])
+                .with_colors([[230, 40, 40], [40, 200, 40], [40, 80, 230]]),
+        )?;
+        self.rec
+            .log_static(path::SATURATION_FORCE, &six(axes("force sat. "), 1.0))?;
+        self.rec
+            .log_static(path::SATURATION_COMMAND, &six(axes("command sat. "), 1.0))?;
+        Ok(())
+    }
+
+    fn set_time(&self, cycle: usize, t_s: f64) {
+        self.rec
+            .set_time_sequence(path::TIMELINE_CYCLE, cycle as i64);
+        self.rec.set_duration_secs(path::TIMELINE_SIM_TIME, t_s);
+    }
+
+    fn event(&self, entity: &str, level: &str, text: String) -> Result<(), RecordingError> {
+        self.rec.log(
+            entity,
+            &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::from(level)),
+        )?;
+        Ok(())
+    }
+
+    fn record(&mut self, f: &CycleFrame<'_>) -> Result<(), RecordingError> {
+        let p = &self.platform;
+        let s = f.states;
+        self.cols.cycle.push(f.cycle as i64);
+        self.cols.time_s.push(f.t_s);
+        self.cols.cockpit.push(pose_tq(f.actual));
+        self.cols.planned.push(pose_tq(f.planned));
+
+        // Slider and link frames from the measured sliders and the actual pose, so hardware
+        // runs (actual pose = forward kinematics) are drawn the same way.
+        let r_cockpit = f.actual.angles.rotation();
+        for (i, (sl, state)) in p.sliders.iter().zip(s.iter()).enumerate() {
+            let g = p.guideway_of(i);
+            let p_i = state.position_m;
+            let slider_base = g.origin_base.coords + g.rotation_base * (Vector3::y() * p_i);
+            let q_slider = UnitQuaternion::from_rotation_matrix(&g.rotation_base)
+                * self.scene.slider_rotation_guideway[i];
+            self.cols.sliders[i].push((f32x3(&slider_base), quat(&q_slider)));
+            let lower_base = g.origin_base.coords
+                + g.rotation_base * (sl.lower_joint_guideway + Vector3::y() * p_i);
+            let upper_base =
+                f.actual.position_base + r_cockpit * p.upper_joints_cockpit[sl.upper_joint].coords;
+            let q_link =
+                UnitQuaternion::rotation_between(&Vector3::x(), &(upper_base - lower_base))
+                    .unwrap_or_else(UnitQuaternion::identity);
+            self.cols.links[i].push((f32x3(&lower_base), quat(&q_link)));
+        }
+
+        let planned_sliders = inverse_unchecked(p, f.planned)
+            .map(|sol| sol.sliders_m)
+            .ok();
+        let sc = &mut self.cols.scalars;
+        sc[0].extend(s.iter().map(|a| a.position_m));
+        match planned_sliders {
+            Some(v) => sc[1].extend(v.iter().copied()),
+            None => sc[1].extend([f64::NAN; AXES]),
+        }
+        sc[2].extend(f.commands.iter().map(|c| c.position_m));
+        sc[3].extend(f.report.predicted_loads_n.iter().copied());
+        sc[4].extend(s.iter().map(|a| a.force_n));
+        let fmax = self.force_limits_n.iter().cloned().fold(0.0, f64::max);
+        sc[5].extend([fmax, -fmax]);
+        sc[6].push(f.report.master.map_or(0.0, |m| (m + 1) as f64));
+        let a = f.actual.angles.to_array();
+        let pl = f.planned.angles.to_array();
+        sc[7].extend((0..3).map(|c| a[c] - pl[c]));
+        sc[8].push((f.actual.position_base - f.planned.position_base).norm());
+        let wall_s = ((f.cycle + 1) as f64 * self.period_s).min(self.plan_end_s);
+        sc[9].push((wall_s - f.report.time_index_s).max(0.0));
+        sc[10].extend(
+            s.iter()
+                .map(|a| f64::from(u8::from(a.flags.force_saturated))),
+        );
+        sc[11].extend(
+            s.iter()
+                .map(|a| f64::from(u8::from(a.flags.command_saturated))),
+        );
+        if let Some(t) = f.truth {
+            self.cols.closure.push(t.max_closure_error_m);
+        }
+
+        self.events(f)?;
+        self.last = Some((f.cycle, f.t_s));
+        self.cycles += 1;
+        if self.cols.cycle.len() >= self.options.batch_cycles {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn events(&mut self, f: &CycleFrame<'_>) -> Result<(), RecordingError> {
+        let mut timed = false;
+        let mut at = |me: &Self| {
+            if !timed {
+                me.set_time(f.cycle, f.t_s);
+                timed = true;
+            }
+        };
+        if f.report.master != self.master {
+            at(self);
+            if let Some(old) = self.master {
+                self.color_slider(old, None)?;
+            }
+            if let Some(new) = f.report.master {
+                self.color_slider(new, Some(MASTER_COLOR))?;
+            }
+            self.master = f.report.master;
+        }
+        if let Some(sw) = f.report.switch {
+            at(self);
+            let loads: Vec<String> = sw.loads_n.iter().map(|l| format!("{l:.1}")).collect();
+            self.event(
+                path::EVENTS_SWITCHES,
+                rerun::TextLogLevel::INFO,
+                format!(
+                    "t = {:.3} s: master switch {} -> {}; predicted loads [{}] N",
+                    sw.t_s,
+                    sw.from + 1,
+                    sw.to + 1,
+                    loads.join(", ")
+                ),
+            )?;
+            self.switches += 1;
+        }
+        let fallback = match f.report.outcome {
+            Some(SolveOutcome::NoRoot {
+                wrong_sign_roots,
+                applied,
+            }) => Some((
+                rerun::TextLogLevel::WARN,
+                format!("no root with the right slope sign ({wrong_sign_roots} of the wrong sign); applied {applied:?}"),
+            )),
+            Some(SolveOutcome::Flat { applied }) => Some((
+                rerun::TextLogLevel::WARN,
+                format!("the master was nearly still; applied {applied:?}"),
+            )),
+            Some(SolveOutcome::Chosen { candidates }) => Some((
+                rerun::TextLogLevel::DEBUG,
+                format!("{candidates} roots with the right slope sign; took the earliest"),
+            )),
+            _ => None,
+        };
+        if let Some((level, text)) = fallback {
+            at(self);
+            self.event(
+                path::EVENTS_FALLBACKS,
+                level,
+                format!(
+                    "t = {:.3} s: time index {:.4} s: {text}",
+                    f.t_s, f.report.time_index_s
+                ),
+            )?;
+            self.fallbacks += 1;
+        }
+        for (i, state) in f.states.iter().enumerate() {
+            let now = state.flags;
+            let was = self.flags[i];
+            if now.fault && !was.fault {
+                at(self);
+                self.event(
+                    path::EVENTS_FAULTS,
+                    rerun::TextLogLevel::ERROR,
+                    format!("t = {:.3} s: axis {} reports a drive fault", f.t_s, i + 1),
+                )?;
+            }
+            if now.at_limit && !was.at_limit {
+                at(self);
+                self.event(
+                    path::EVENTS_FAULTS,
+                    rerun::TextLogLevel::WARN,
+                    format!(
+                        "t = {:.3} s: axis {} at a limit switch ({:.4} m)",
+                        f.t_s,
+                        i + 1,
+                        state.position_m
+                    ),
+                )?;
+            }
+            self.flags[i] = now;
+        }
+        Ok(())
+    }
+
+    fn color_slider(&self, i: usize, color: Option<[u8; 4]>) -> Result<(), RecordingError> {
+        let colors = match color {
+            Some(c) => vec![c; self.scene.sliders[i].boxes.len()],
+            None => self.scene.slider_colors(i),
+        };
+        if colors.is_empty() {
+            return Ok(());
+        }
+        self.rec.log(
+            path::slider_shape(i),
+            &rerun::Boxes3D::update_fields().with_colors(colors.into_iter().map(rgba)),
+        )?;
+        Ok(())
+    }
+
+    /// Sends the buffered cycles.
+    pub fn flush(&mut self) -> Result<(), RecordingError> {
+        let n = self.cols.cycle.len();
+        if n == 0 {
+            return Ok(());
+        }
+        let cols = std::mem::take(&mut self.cols);
+        self.cols.scalars = vec![Vec::new(); SCALARS.len()];
+        let times = || {
+            [
+                TimeColumn::new_sequence(path::TIMELINE_CYCLE, cols.cycle.clone()),
+                TimeColumn::new_duration_secs(path::TIMELINE_SIM_TIME, cols.time_s.clone()),
+            ]
+        };
+        let transforms =
+            |entity: String, rows: &[([f32; 3], [f32; 4])]| -> Result<(), RecordingError> {
+                let t = rerun::Transform3D::update_fields()
+                    .with_many_translation(rows.iter().map(|r| r.0))
+                    .with_many_quaternion(rows.iter().map(|r| rerun::Quaternion::from_xyzw(r.1)))
+                    .columns_of_unit_batches()?;
+                self.rec.send_columns(entity, times(), t)?;
+                Ok(())
+            };
+        transforms(path::COCKPIT.into(), &cols.cockpit)?;
+        transforms(path::COCKPIT_PLANNED.into(), &cols.planned)?;
+        for i in 0..AXES {
+            transforms(path::slider(i), &cols.sliders[i])?;
+            transforms(path::link(i), &cols.links[i])?;
+        }
+        for (k, (entity, width)) in SCALARS.iter().enumerate() {
+            let values = if *entity == path::TRUTH_CLOSURE_ERROR {
+                if cols.closure.len() != n {
+                    continue;
+                }
+                &cols.closure
+            } else {
+                &cols.scalars[k]
+            };
+            let c = rerun::Scalars::new(values.iter().copied())
+                .columns(std::iter::repeat_n(*width, n))?;
+            self.rec.send_columns(*entity, times(), c)?;
+        }
+        Ok(())
+    }
+
+    /// Sends what is buffered and logs how the run ended.
+    pub fn finish(&mut self, end: &RunEnd) -> Result<(), RecordingError> {
+        self.flush()?;
+        let (cycle, t_s) = self.last.unwrap_or((0, 0.0));
+        self.set_time(cycle, t_s);
+        match end {
+            RunEnd::Completed => {}
+            RunEnd::Stopped => self.event(
+                path::EVENTS_FAULTS,
+                rerun::TextLogLevel::WARN,
+                format!(
+                    "t = {t_s:.3} s: run stopped early on request after {} cycles",
+                    self.cycles
+                ),
+            )?,
+            RunEnd::Failed(why) => self.event(
+                path::EVENTS_FAULTS,
+                rerun::TextLogLevel::ERROR,
+                format!("t = {t_s:.3} s: run failed: {why}"),
+            )?,
+        }
+        Ok(())
+    }
+}
+
+fn pose_tq(pose: &Pose) -> ([f32; 3], [f32; 4]) {
+    let iso = pose.to_isometry();
+    (f32x3(&iso.translation.vector), quat(&iso.rotation))
+}
+
+impl RunObserver for Recorder {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String> {
+        self.record(frame).map_err(|e| e.to_string())
+    }
+}

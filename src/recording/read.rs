@@ -1,0 +1,103 @@
+//! Reading an .rrd back with rerun's own decoder: which entities it holds, on which timelines
+//! and at how many distinct times, and the text of every `TextLog`. Used to check a file before
+//! it is renamed into place, before `sp120 view` serves it, and by the tests.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use rerun::external::re_log_types::{LogMsg, StoreKind};
+use rerun::log::Chunk;
+
+use super::RecordingError;
+
+/// What one entity holds.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct EntitySummary {
+    /// Whether any static data was logged.
+    pub has_static: bool,
+    /// Distinct times per timeline (raw values: sequence numbers, nanoseconds for durations).
+    pub times: BTreeMap<String, BTreeSet<i64>>,
+}
+
+impl EntitySummary {
+    /// The number of distinct times on `timeline`.
+    pub fn count(&self, timeline: &str) -> usize {
+        self.times.get(timeline).map_or(0, BTreeSet::len)
+    }
+}
+
+/// The contents of a recording file.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RrdSummary {
+    /// The file.
+    pub path: PathBuf,
+    /// Recording-store entities by path.
+    pub entities: BTreeMap<String, EntitySummary>,
+    /// Every `TextLog` text, by entity path, in file order.
+    pub texts: Vec<(String, String)>,
+    /// Number of messages of the blueprint store (the layout sent with the recording).
+    pub blueprint_messages: usize,
+    /// Number of messages in the file.
+    pub messages: usize,
+}
+
+impl RrdSummary {
+    /// The texts logged under `entity` (or its children).
+    pub fn texts_under<'a>(&'a self, entity: &'a str) -> impl Iterator<Item = &'a str> + 'a {
+        self.texts
+            .iter()
+            .filter(move |(p, _)| p == entity || p.starts_with(&format!("{entity}/")))
+            .map(|(_, t)| t.as_str())
+    }
+}
+
+/// Decodes `path` completely.
+pub fn summarize(path: &Path) -> Result<RrdSummary, RecordingError> {
+    let err = |reason: String| RecordingError::Decode {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let decoder =
+        rerun::external::re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file))
+            .map_err(|e| err(e.to_string()))?;
+    let mut out = RrdSummary {
+        path: path.to_path_buf(),
+        ..Default::default()
+    };
+    let text_component = rerun::TextLog::descriptor_text().component;
+    for msg in decoder {
+        let msg = msg.map_err(|e| err(e.to_string()))?;
+        out.messages += 1;
+        let LogMsg::ArrowMsg(store, arrow) = &msg else {
+            continue;
+        };
+        if store.kind() == StoreKind::Blueprint {
+            out.blueprint_messages += 1;
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(arrow).map_err(|e| err(e.to_string()))?;
+        let entity = chunk.entity_path().to_string();
+        let entity = entity.trim_start_matches('/').to_string();
+        let summary = out.entities.entry(entity.clone()).or_default();
+        if chunk.is_static() {
+            summary.has_static = true;
+        }
+        for (name, column) in chunk.timelines() {
+            summary
+                .times
+                .entry(name.to_string())
+                .or_default()
+                .extend(column.times_raw().iter().copied());
+        }
+        for texts in chunk.iter_component::<rerun::components::Text>(text_component) {
+            for t in texts.iter() {
+                out.texts.push((entity.clone(), t.as_str().to_string()));
+            }
+        }
+    }
+    if out.entities.is_empty() {
+        return Err(err("the file holds no recording data".into()));
+    }
+    Ok(out)
+}

@@ -1,0 +1,347 @@
+//! Where a recording goes: an .rrd file, a spawned viewer, a remote viewer's gRPC endpoint, and
+//! a hosted gRPC server with the web viewer, several at once.
+//!
+//! The file is written to a temporary name beside the target and renamed only once it is
+//! complete and decodes (footer written): a reader never sees a half-written `.rrd`, and a
+//! failed recording leaves nothing behind.
+
+use std::net::{IpAddr, Ipv4Addr, TcpListener};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use rerun::sink::{FileSink, GrpcSink, LogSink};
+use rerun::{RecordingStream, RecordingStreamBuilder};
+
+use super::read::{summarize, RrdSummary};
+use super::schema::APPLICATION_ID;
+use super::RecordingError;
+
+/// The default gRPC port of a hosted server (rerun's).
+pub const DEFAULT_GRPC_PORT: u16 = rerun::DEFAULT_SERVER_PORT;
+/// The default port of the hosted web viewer.
+pub const DEFAULT_WEB_PORT: u16 = 9090;
+
+/// How long a flush may take before the recording is reported as failed.
+const FLUSH_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// A hosted gRPC server and web viewer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ServeOptions {
+    /// The address both servers bind to: loopback unless asked otherwise.
+    pub bind: IpAddr,
+    /// The gRPC port viewers connect to.
+    pub grpc_port: u16,
+    /// The web viewer's HTTP port.
+    pub web_port: u16,
+}
+
+impl Default for ServeOptions {
+    fn default() -> Self {
+        Self {
+            bind: IpAddr::V4(Ipv4Addr::LOCALHOST),
+            grpc_port: DEFAULT_GRPC_PORT,
+            web_port: DEFAULT_WEB_PORT,
+        }
+    }
+}
+
+impl ServeOptions {
+    /// The host name to put in URLs: the bound address, or `HOST` for an unspecified one
+    /// (0.0.0.0 / ::), which the user replaces with this machine's name.
+    fn host(&self) -> String {
+        match self.bind {
+            a if a.is_unspecified() => "HOST".into(),
+            IpAddr::V6(a) => format!("[{a}]"),
+            a => a.to_string(),
+        }
+    }
+
+    /// The gRPC URL for a native viewer: `rerun --connect URL`.
+    pub fn grpc_url(&self) -> String {
+        format!("rerun+http://{}:{}/proxy", self.host(), self.grpc_port)
+    }
+
+    /// The URL to open in a browser.
+    pub fn web_url(&self) -> String {
+        let host = self.host();
+        format!(
+            "http://{host}:{}/?url=rerun%2Bhttp%3A%2F%2F{host}%3A{}%2Fproxy",
+            self.web_port, self.grpc_port
+        )
+    }
+
+    /// Starts the gRPC server and the web viewer as one sink.
+    fn sink(&self) -> Result<Box<dyn LogSink>, RecordingError> {
+        // The gRPC server binds in its own thread and only logs a failure: try the port first
+        // so that a busy port is a clear error here.
+        TcpListener::bind((self.bind, self.grpc_port))
+            .map_err(|e| RecordingError::Serve(format!("{}:{}: {e}", self.bind, self.grpc_port)))?;
+        let mut options = rerun::ServerOptions {
+            memory_limit: rerun::MemoryLimit::from_fraction_of_total(0.25),
+            ..Default::default()
+        };
+        if !self.bind.is_loopback() {
+            // The browser's page comes from the web port of this host, under whatever name the
+            // remote user typed: allow that origin (it is only reachable because the user asked
+            // for a non-loopback bind).
+            options
+                .cors_allowed_origins
+                .push(format!("http://*:{}", self.web_port));
+        }
+        rerun::web_viewer::new_sink(
+            false,
+            &self.bind.to_string(),
+            self.web_port.into(),
+            None,
+            self.grpc_port,
+            options,
+        )
+        .map_err(|e| RecordingError::Serve(format!("{}:{}: {e}", self.bind, self.web_port)))
+    }
+}
+
+/// Where to send a recording.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SinkOptions {
+    /// Write an .rrd file here.
+    pub file: Option<PathBuf>,
+    /// Spawn a local viewer (`rerun` on the PATH; needs a display).
+    pub spawn: bool,
+    /// Stream to a viewer's gRPC endpoint, `rerun+http://HOST:PORT/proxy`.
+    pub connect: Option<String>,
+    /// Host a gRPC server and the web viewer.
+    pub serve: Option<ServeOptions>,
+}
+
+impl SinkOptions {
+    /// Whether anything is to be recorded at all.
+    pub fn any(&self) -> bool {
+        self.file.is_some() || self.spawn || self.connect.is_some() || self.serve.is_some()
+    }
+}
+
+/// An open recording with its sinks.
+pub struct Session {
+    rec: Option<RecordingStream>,
+    file: Option<PendingFile>,
+    serve: Option<ServeOptions>,
+    network: bool,
+}
+
+struct PendingFile {
+    tmp: PathBuf,
+    dest: PathBuf,
+}
+
+/// A finished recording.
+pub struct Finished {
+    /// The .rrd written, with what it holds.
+    pub file: Option<(PathBuf, RrdSummary)>,
+    /// The stream, kept open while servers are to keep serving; drop it to stop them.
+    pub live: Option<RecordingStream>,
+    /// Problems of the network sinks (the file is complete regardless).
+    pub warnings: Vec<String>,
+}
+
+impl Session {
+    /// Opens the sinks of `options` for a recording called `name`.
+    pub fn open(options: &SinkOptions, name: &str) -> Result<Self, RecordingError> {
+        let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
+        let mut file = None;
+        if let Some(dest) = &options.file {
+            let tmp = temp_path(dest)?;
+            let sink = FileSink::new(&tmp).map_err(|e| RecordingError::File {
+                path: dest.clone(),
+                reason: e.to_string(),
+            })?;
+            sinks.push(Box::new(sink));
+            file = Some(PendingFile {
+                tmp,
+                dest: dest.clone(),
+            });
+        }
+        let session_file_cleanup = |file: &Option<PendingFile>| {
+            if let Some(f) = file {
+                let _ = std::fs::remove_file(&f.tmp);
+            }
+        };
+        let grpc = |url: &str| -> Result<Box<dyn LogSink>, RecordingError> {
+            match url.parse::<rerun::external::re_uri::RedapUri>() {
+                Ok(rerun::external::re_uri::RedapUri::Proxy(uri)) => {
+                    Ok(Box::new(GrpcSink::new(uri)))
+                }
+                Ok(_) => Err(RecordingError::Url(format!(
+                    "`{url}` is not a viewer's proxy endpoint (rerun+http://HOST:PORT/proxy)"
+                ))),
+                Err(e) => Err(RecordingError::Url(format!("`{url}`: {e}"))),
+            }
+        };
+        let mut extra = || -> Result<(), RecordingError> {
+            if options.spawn {
+                let info = rerun::spawn(&rerun::SpawnOptions::default())
+                    .map_err(|e| RecordingError::Spawn(e.to_string()))?;
+                sinks.push(grpc(&format!(
+                    "rerun+http://127.0.0.1:{}/proxy",
+                    info.port
+                ))?);
+            }
+            if let Some(url) = &options.connect {
+                sinks.push(grpc(url)?);
+            }
+            if let Some(s) = &options.serve {
+                sinks.push(s.sink()?);
+            }
+            Ok(())
+        };
+        if let Err(e) = extra() {
+            drop(sinks);
+            session_file_cleanup(&file);
+            return Err(e);
+        }
+        let rec = RecordingStreamBuilder::new(APPLICATION_ID)
+            .recording_name(name)
+            .set_sinks(sinks);
+        let rec = match rec {
+            Ok(r) => r,
+            Err(e) => {
+                session_file_cleanup(&file);
+                return Err(e.into());
+            }
+        };
+        Ok(Self {
+            rec: Some(rec),
+            file,
+            serve: options.serve,
+            network: options.spawn || options.connect.is_some() || options.serve.is_some(),
+        })
+    }
+
+    /// The stream to log to.
+    pub fn stream(&self) -> &RecordingStream {
+        self.rec.as_ref().expect("the stream lives until finish")
+    }
+
+    /// The hosted server, if any.
+    pub fn serving(&self) -> Option<&ServeOptions> {
+        self.serve.as_ref()
+    }
+
+    /// Flushes every sink, completes the file (footer), checks that it decodes and moves it to
+    /// its name. Servers keep serving while [`Finished::live`] is held.
+    pub fn finish(mut self) -> Result<Finished, RecordingError> {
+        let rec = self.rec.take().expect("finish is called once");
+        let mut warnings = Vec::new();
+        if let Err(e) = rec.flush_with_timeout(FLUSH_TIMEOUT) {
+            if !self.network {
+                let _ = self.discard(&rec);
+                return Err(RecordingError::Flush(e.to_string()));
+            }
+            warnings.push(format!("flushing the recording: {e}"));
+        }
+        let mut file = None;
+        if let Some(f) = self.file.take() {
+            // Drops the file sink: its writer thread writes the footer and closes the file.
+            rec.finalize_deferred_sinks();
+            match summarize(&f.tmp) {
+                Ok(summary) => {
+                    std::fs::rename(&f.tmp, &f.dest).map_err(|e| {
+                        let _ = std::fs::remove_file(&f.tmp);
+                        RecordingError::File {
+                            path: f.dest.clone(),
+                            reason: e.to_string(),
+                        }
+                    })?;
+                    file = Some((f.dest, summary));
+                }
+                Err(e) => {
+                    let _ = std::fs::remove_file(&f.tmp);
+                    return Err(RecordingError::File {
+                        path: f.dest,
+                        reason: format!("the written recording does not decode: {e}"),
+                    });
+                }
+            }
+        }
+        let live = if self.serve.is_some() {
+            Some(rec)
+        } else {
+            rec.disconnect();
+            None
+        };
+        Ok(Finished {
+            file,
+            live,
+            warnings,
+        })
+    }
+
+    fn discard(&mut self, rec: &RecordingStream) -> Result<(), RecordingError> {
+        rec.disconnect();
+        if let Some(f) = self.file.take() {
+            let _ = std::fs::remove_file(&f.tmp);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        // Dropped without `finish` (an early error): leave no partial file behind.
+        if let Some(rec) = self.rec.take() {
+            rec.disconnect();
+        }
+        if let Some(f) = self.file.take() {
+            let _ = std::fs::remove_file(&f.tmp);
+        }
+    }
+}
+
+/// `.NAME.PID.tmp` beside `dest`, after checking that the directory exists.
+fn temp_path(dest: &Path) -> Result<PathBuf, RecordingError> {
+    let dir = match dest.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        return Err(RecordingError::File {
+            path: dest.to_path_buf(),
+            reason: format!("directory {} does not exist", dir.display()),
+        });
+    }
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| RecordingError::File {
+            path: dest.to_path_buf(),
+            reason: "not a file name".into(),
+        })?;
+    Ok(dir.join(format!(".{name}.{}.tmp", std::process::id())))
+}
+
+/// Serves an existing recording: the gRPC server (with every message of the file buffered) and
+/// the web viewer. Serving stops when the returned sink is dropped.
+pub fn serve_file(
+    path: &Path,
+    serve: &ServeOptions,
+) -> Result<(RrdSummary, Box<dyn LogSink>), RecordingError> {
+    let summary = summarize(path)?;
+    let sink = serve.sink()?;
+    let reader = std::fs::File::open(path).map_err(|e| RecordingError::File {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let decoder =
+        rerun::external::re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(reader))
+            .map_err(|e| RecordingError::Decode {
+                path: path.to_path_buf(),
+                reason: e.to_string(),
+            })?;
+    for msg in decoder {
+        let msg = msg.map_err(|e| RecordingError::Decode {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        sink.send(msg);
+    }
+    Ok((summary, sink))
+}

@@ -1,0 +1,260 @@
+//! Recordings: a short run written to an .rrd and decoded with rerun's own decoder; a run
+//! interrupted by SIGINT still leaves a complete, valid file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::AtomicBool;
+
+use sp120::config::Config;
+use sp120::platform::{Platform, AXES, SHIPPED_URDF};
+use sp120::recording::{self, schema, RecorderOptions, RunEnd, Scene, Session, SinkOptions};
+use sp120::run::run_closed_loop;
+use sp120::scenario::Scenario;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sp120-rec-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const SCENARIO: &str = include_str!("../assets/scenarios/sinusoid.toml");
+
+fn scenario(duration_s: f64) -> Scenario {
+    let cli = format!("[run]\nduration_s = {duration_s}\n");
+    let config = Config::from_overlay_texts(&[("sinusoid", SCENARIO), ("test", &cli)]).unwrap();
+    let platform = Platform::shipped(&config.platform).unwrap();
+    Scenario::build(config, platform).unwrap()
+}
+
+#[test]
+fn a_short_run_decodes_with_every_entity_cycle_and_switch() {
+    let dir = scratch("short");
+    let file = dir.join("short.rrd");
+    let sc = scenario(6.0);
+    let sinks = SinkOptions {
+        file: Some(file.clone()),
+        ..Default::default()
+    };
+    let session = Session::open(&sinks, "test").unwrap();
+    recording::blueprint::send(session.stream()).unwrap();
+    let scene = Scene::from_urdf(&sc.platform, SHIPPED_URDF, "shipped").unwrap();
+    scene.log(session.stream(), &sc.platform, "# test").unwrap();
+    let mut recorder = recording::Recorder::new(
+        session.stream().clone(),
+        &sc.platform,
+        scene,
+        sc.force_limits_n(),
+        sc.plan.period_s(),
+        sc.plan.end_s(),
+        // A batch size that does not divide the cycle count, so the last partial batch counts.
+        RecorderOptions { batch_cycles: 37 },
+    )
+    .unwrap();
+    let mut ctrl = sc.controller(sc.controller).unwrap();
+    let mut backend = sc.backend().unwrap();
+    let out = run_closed_loop(
+        &sc.platform,
+        &sc.config.kinematics,
+        &sc.plan,
+        backend.as_mut(),
+        ctrl.as_mut(),
+        &mut recorder,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    recorder.finish(&RunEnd::Completed).unwrap();
+    drop(recorder);
+    let finished = session.finish().unwrap();
+    let (path, _) = finished.file.unwrap();
+    assert_eq!(path, file);
+    // Only the final file is left: the temporary one was renamed.
+    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert_eq!(names.len(), 1);
+
+    let s = recording::summarize(&file).unwrap();
+    let cycles = out.summary.cycles;
+    assert_eq!(cycles, 600, "6 s at 100 Hz");
+    let expected_cycles: Vec<i64> = (0..cycles as i64).collect();
+    // sim_time is a duration timeline in nanoseconds: kT exactly (to the nanosecond).
+    let period_ns = (sc.plan.period_s() * 1e9).round() as i64;
+    for p in schema::per_cycle_paths(AXES) {
+        let e = s.entities.get(&p).unwrap_or_else(|| panic!("{p} missing"));
+        let on_cycle: Vec<i64> = e.times[schema::TIMELINE_CYCLE].iter().copied().collect();
+        assert_eq!(on_cycle, expected_cycles, "{p} on `cycle`");
+        assert_eq!(
+            e.count(schema::TIMELINE_SIM_TIME),
+            cycles,
+            "{p} on `sim_time`"
+        );
+        let last = *e.times[schema::TIMELINE_SIM_TIME].iter().last().unwrap();
+        assert!(
+            (last - (cycles as i64 - 1) * period_ns).abs() <= 1,
+            "{p}: last {last} ns"
+        );
+    }
+    for p in [
+        schema::WORLD,
+        schema::BASE_FRAME,
+        schema::BASE,
+        schema::COCKPIT_SHAPE,
+        schema::COCKPIT_JOINTS,
+        schema::COCKPIT_PLANNED_SHAPE,
+        schema::PLATFORM_INFO,
+    ] {
+        assert!(s.entities[p].has_static, "{p} not static");
+    }
+    for k in 0..3 {
+        assert!(s.entities[&schema::guideway(k)].has_static);
+        assert!(s.entities[&schema::guideway_shape(k)].has_static);
+    }
+    for i in 0..AXES {
+        assert!(s.entities[&schema::slider_shape(i)].has_static);
+        assert!(s.entities[&schema::link_shape(i)].has_static);
+    }
+    assert!(
+        s.blueprint_messages > 0,
+        "the blueprint travels with the file"
+    );
+
+    // One event per master switch, in order, naming from and to (1-based) and the time.
+    assert!(!out.switches.is_empty(), "the scenario switches the master");
+    let texts: Vec<&str> = s.texts_under(schema::EVENTS_SWITCHES).collect();
+    assert_eq!(texts.len(), out.switches.len());
+    for (t, sw) in texts.iter().zip(&out.switches) {
+        let expect = format!(
+            "t = {:.3} s: master switch {} -> {};",
+            sw.t_s,
+            sw.from + 1,
+            sw.to + 1
+        );
+        assert!(t.starts_with(&expect), "`{t}` vs `{expect}`");
+    }
+    // One fallback event per fallback cycle counted by the run summary.
+    let f = out.summary.fallbacks;
+    assert_eq!(
+        s.texts_under(schema::EVENTS_FALLBACKS).count(),
+        f.no_root + f.flat + f.chosen_of_many
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_failed_sink_leaves_no_file() {
+    let dir = scratch("nodir");
+    let file = dir.join("missing").join("x.rrd");
+    let sinks = SinkOptions {
+        file: Some(file.clone()),
+        ..Default::default()
+    };
+    let err = Session::open(&sinks, "test").err().unwrap().to_string();
+    assert!(err.contains("does not exist"), "{err}");
+    assert!(!file.exists());
+    let bad = SinkOptions {
+        file: Some(dir.join("y.rrd")),
+        connect: Some("http://nowhere".into()),
+        ..Default::default()
+    };
+    assert!(Session::open(&bad, "test").is_err());
+    // The file sink opened before the bad URL was refused is removed again.
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `rerun` from the PATH (the pip package rerun-sdk==0.36.3), if there is one.
+fn rerun_cli() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|d| d.join("rerun"))
+        .find(|p| p.is_file())
+}
+
+fn verify_with_cli(file: &Path) {
+    match rerun_cli() {
+        Some(cli) => {
+            let out = Command::new(cli)
+                .args(["rrd", "verify"])
+                .arg(file)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "rerun rrd verify: {}{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        None if std::env::var_os("CI").is_some() => {
+            panic!("CI must have the `rerun` CLI (pip install rerun-sdk==0.36.3) on the PATH")
+        }
+        None => eprintln!(
+            "NOTICE: `rerun` is not on the PATH: skipping `rerun rrd verify` (pip install rerun-sdk==0.36.3)"
+        ),
+    }
+}
+
+#[test]
+fn sigint_ends_the_run_and_leaves_a_valid_recording() {
+    let dir = scratch("sigint");
+    let file = dir.join("interrupted.rrd");
+    // The default scenario stretched to a 10-minute plan: far longer than the test waits.
+    let long = dir.join("long.toml");
+    assert!(SCENARIO.contains("duration_s = 20.0"));
+    std::fs::write(
+        &long,
+        SCENARIO.replace("duration_s = 20.0", "duration_s = 600.0"),
+    )
+    .unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args(["run", "--scenario"])
+        .arg(&long)
+        .args(["--duration", "600", "--out"])
+        .arg(&file)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The temporary file appears once the recording is open, after the handler is installed.
+    let started = std::time::Instant::now();
+    let tmp = dir.join(format!(".interrupted.rrd.{}.tmp", child.id()));
+    while !tmp.exists() {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "the run never started recording"
+        );
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("sp120 exited early: {status}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!tmp.exists(), "the temporary file was renamed");
+    let s = recording::summarize(&file).unwrap();
+    let n = s.entities[schema::COCKPIT].count(schema::TIMELINE_CYCLE);
+    assert!(n > 0 && n < 60_000, "{n} cycles recorded of 60000");
+    // Every per-cycle entity has the same cycles: the last batch was flushed for all of them.
+    for p in schema::per_cycle_paths(AXES) {
+        assert_eq!(s.entities[&p].count(schema::TIMELINE_CYCLE), n, "{p}");
+    }
+    let stop: Vec<&str> = s.texts_under(schema::EVENTS_FAULTS).collect();
+    assert!(
+        stop.iter()
+            .any(|t| t.contains(&format!("stopped early on request after {n} cycles"))),
+        "{stop:?}"
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains(&format!("| {n} cycles at 100 Hz")),
+        "{stdout}"
+    );
+    verify_with_cli(&file);
+    let _ = std::fs::remove_dir_all(&dir);
+}
