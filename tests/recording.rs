@@ -48,7 +48,10 @@ fn a_short_run_decodes_with_every_entity_cycle_and_switch() {
         sc.plan.period_s(),
         sc.plan.end_s(),
         // A batch size that does not divide the cycle count, so the last partial batch counts.
-        RecorderOptions { batch_cycles: 37 },
+        RecorderOptions {
+            batch_cycles: 37,
+            max_latency_s: 60.0,
+        },
     )
     .unwrap();
     let mut ctrl = sc.controller(sc.controller).unwrap();
@@ -66,7 +69,8 @@ fn a_short_run_decodes_with_every_entity_cycle_and_switch() {
     recorder.finish(&RunEnd::Completed).unwrap();
     drop(recorder);
     let finished = session.finish().unwrap();
-    let (path, _) = finished.file.unwrap();
+    let (path, messages) = finished.file.unwrap();
+    assert_eq!(messages, recording::summarize(&file).unwrap().messages);
     assert_eq!(path, file);
     // Only the final file is left: the temporary one was renamed.
     let names: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();

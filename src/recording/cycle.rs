@@ -19,17 +19,27 @@ use crate::platform::{Platform, AXES};
 use crate::run::{CycleFrame, RunObserver};
 
 /// Recorder settings.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+///
+/// Cycles are sent in batches: when `batch_cycles` are buffered or `max_latency_s` of wall
+/// time has passed since the last batch, whichever comes first. A run faster than real time
+/// (a simulation) then sends large batches, which keeps the file small and the recording cheap
+/// (every batch costs a chunk header per entity: 50 cycles per batch give about 10 MB per
+/// simulated minute at 100 Hz, 1000 about 5 MB), while a real-time run reaches a live viewer
+/// within `max_latency_s`. Chunk boundaries depend on wall time; the data never does.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RecorderOptions {
-    /// Cycles buffered before they are sent (default 250: 2.5 s of a 100 Hz run, which a live
-    /// viewer lags by at most). Every batch costs a chunk header per entity, so smaller batches
-    /// mean bigger files: 50 gives about 11 MB per simulated minute at 100 Hz, 250 about 7.6 MB.
+    /// Largest number of cycles per batch (default 1000).
     pub batch_cycles: usize,
+    /// Longest wall time a cycle waits before it is sent (default 1 s).
+    pub max_latency_s: f64,
 }
 
 impl Default for RecorderOptions {
     fn default() -> Self {
-        Self { batch_cycles: 250 }
+        Self {
+            batch_cycles: 1000,
+            max_latency_s: 1.0,
+        }
     }
 }
 
@@ -53,6 +63,7 @@ pub struct Recorder {
     period_s: f64,
     plan_end_s: f64,
     options: RecorderOptions,
+    last_flush: std::time::Instant,
     cols: Columns,
     master: Option<usize>,
     flags: [AxisFlags; AXES],
@@ -125,7 +136,9 @@ impl Recorder {
             plan_end_s,
             options: RecorderOptions {
                 batch_cycles: options.batch_cycles.max(1),
+                max_latency_s: options.max_latency_s,
             },
+            last_flush: std::time::Instant::now(),
             cols: Columns::default(),
             master: None,
             flags: [AxisFlags::default(); AXES],
@@ -274,7 +287,9 @@ impl Recorder {
         self.events(f)?;
         self.last = Some((f.cycle, f.t_s));
         self.cycles += 1;
-        if self.cols.cycle.len() >= self.options.batch_cycles {
+        if self.cols.cycle.len() >= self.options.batch_cycles
+            || self.last_flush.elapsed().as_secs_f64() >= self.options.max_latency_s
+        {
             self.flush()?;
         }
         Ok(())
@@ -390,6 +405,7 @@ impl Recorder {
 
     /// Sends the buffered cycles.
     pub fn flush(&mut self) -> Result<(), RecordingError> {
+        self.last_flush = std::time::Instant::now();
         let n = self.cols.cycle.len();
         if n == 0 {
             return Ok(());

@@ -51,6 +51,33 @@ impl RrdSummary {
     }
 }
 
+/// Decodes every message of `path` (the cheap check: no chunk is indexed) and returns how many
+/// there are; fails unless the file holds recording data.
+pub fn check(path: &Path) -> Result<usize, RecordingError> {
+    let err = |reason: String| RecordingError::Decode {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+    let decoder =
+        rerun::external::re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file))
+            .map_err(|e| err(e.to_string()))?;
+    let (mut messages, mut data) = (0, 0);
+    for msg in decoder {
+        let msg = msg.map_err(|e| err(e.to_string()))?;
+        messages += 1;
+        if let LogMsg::ArrowMsg(store, _) = &msg {
+            if store.kind() == StoreKind::Recording {
+                data += 1;
+            }
+        }
+    }
+    if data == 0 {
+        return Err(err("the file holds no recording data".into()));
+    }
+    Ok(messages)
+}
+
 /// Decodes `path` completely.
 pub fn summarize(path: &Path) -> Result<RrdSummary, RecordingError> {
     let err = |reason: String| RecordingError::Decode {

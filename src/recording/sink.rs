@@ -12,7 +12,7 @@ use std::time::Duration;
 use rerun::sink::{FileSink, GrpcSink, LogSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
-use super::read::{summarize, RrdSummary};
+use super::read::{check, summarize, RrdSummary};
 use super::schema::APPLICATION_ID;
 use super::RecordingError;
 
@@ -135,8 +135,8 @@ struct PendingFile {
 
 /// A finished recording.
 pub struct Finished {
-    /// The .rrd written, with what it holds.
-    pub file: Option<(PathBuf, RrdSummary)>,
+    /// The .rrd written, with its number of messages.
+    pub file: Option<(PathBuf, usize)>,
     /// The stream, kept open while servers are to keep serving; drop it to stop them.
     pub live: Option<RecordingStream>,
     /// Problems of the network sinks (the file is complete regardless).
@@ -242,7 +242,7 @@ impl Session {
         if let Some(f) = self.file.take() {
             // Drops the file sink: its writer thread writes the footer and closes the file.
             rec.finalize_deferred_sinks();
-            match summarize(&f.tmp) {
+            match check(&f.tmp) {
                 Ok(summary) => {
                     std::fs::rename(&f.tmp, &f.dest).map_err(|e| {
                         let _ = std::fs::remove_file(&f.tmp);

@@ -31,8 +31,8 @@ pub struct RecordArgs {
     /// Host a gRPC server and the web viewer; after the run keep serving until Ctrl-C.
     #[arg(long, conflicts_with = "no_record")]
     pub serve: bool,
-    /// Cycles buffered per batch sent to the sinks: the latency of a live viewer against the
-    /// file size (see `RecorderOptions`).
+    /// Most cycles buffered per batch sent to the sinks (a batch also goes out after 1 s of
+    /// wall time): fewer means smaller live-viewer latency but a bigger file.
     #[arg(long, value_name = "N", default_value_t = sp120::recording::RecorderOptions::default().batch_cycles)]
     pub batch_cycles: usize,
     #[command(flatten)]

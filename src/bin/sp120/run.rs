@@ -267,6 +267,7 @@ fn record_run(
         scenario.plan.end_s(),
         recording::RecorderOptions {
             batch_cycles: args.record.batch_cycles,
+            ..Default::default()
         },
     )?;
     let report = {
@@ -280,20 +281,16 @@ fn record_run(
         Err(e) => recording::RunEnd::Failed(format!("{e:#}")),
     };
     recorder.finish(&end)?;
+    let (cycles, switches, _) = recorder.counts();
     drop(recorder);
     let finished = session.finish()?;
     for w in &finished.warnings {
         eprintln!("warning: {w}");
     }
-    if let Some((path, summary)) = &finished.file {
+    if let Some((path, messages)) = &finished.file {
         eprintln!(
-            "recording: {} ({} entities, {} cycles)",
+            "recording: {} ({cycles} cycles, {switches} master switches, {messages} messages)",
             path.display(),
-            summary.entities.len(),
-            summary
-                .entities
-                .get(recording::schema::COCKPIT)
-                .map_or(0, |e| e.count(recording::schema::TIMELINE_CYCLE))
         );
     }
     let report = report?;
