@@ -262,3 +262,21 @@ fn sigint_ends_the_run_and_leaves_a_valid_recording() {
     verify_with_cli(&file);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_readme_lists_every_entity_of_the_schema() {
+    let readme = include_str!("../README.md");
+    let section = readme
+        .split("\n## Recording")
+        .nth(1)
+        .expect("README has a ## Recording section");
+    let section = section.split("\n## ").next().unwrap();
+    for e in schema::TABLE {
+        assert!(
+            section.contains(&format!("| `{}` |", e.path)),
+            "README ## Recording does not list `{}`",
+            e.path
+        );
+    }
+    assert!(section.contains("pip install rerun-sdk==0.36.3"));
+}
