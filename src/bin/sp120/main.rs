@@ -4,9 +4,11 @@ mod common;
 mod compare;
 mod drives;
 mod kin;
+mod record;
 mod regress;
 mod robust;
 mod run;
+mod signal;
 
 use clap::{Parser, Subcommand};
 
@@ -36,13 +38,20 @@ enum Command {
     Robust(robust::RobustArgs),
     /// Scan an EtherCAT bus and list its SubDevices (needs raw-socket rights).
     Drives(drives::DrivesArgs),
+    /// Serve an .rrd recording (gRPC + web viewer) for remote viewing and print the URL.
+    View(record::ViewArgs),
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let command = cli
+    // No command is `run` with every default, parsed by clap so the defaults are clap's own.
+    let command = match cli
         .command
-        .unwrap_or_else(|| Command::Run(run::RunArgs::default()));
+        .or_else(|| Cli::parse_from(["sp120", "run"]).command)
+    {
+        Some(c) => c,
+        None => return std::process::ExitCode::FAILURE,
+    };
     let result = match command {
         Command::Kin(args) => kin::run_kin(&args),
         Command::Fk(args) => kin::run_fk(&args),
@@ -54,6 +63,7 @@ fn main() -> std::process::ExitCode {
             Err(e) => Err(e),
         },
         Command::Drives(args) => drives::run(&args),
+        Command::View(args) => record::run_view(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
