@@ -19,19 +19,7 @@ fn scenario(overlay: &str) -> Scenario {
 }
 
 fn run(s: &Scenario, kind: ControllerKind) -> RunSummary {
-    let mut c = s.controller(kind).expect("controller");
-    let mut b = s.backend().expect("backend");
-    run_closed_loop(
-        &s.platform,
-        &s.config.kinematics,
-        &s.plan,
-        b.as_mut(),
-        c.as_mut(),
-        &mut NoObserver,
-        &AtomicBool::new(false),
-    )
-    .expect("run")
-    .summary
+    common::run_summary(s, kind)
 }
 
 fn rpy(s: &RunSummary) -> [f64; 3] {

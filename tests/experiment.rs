@@ -4,13 +4,14 @@
 //! shorter cut, the first 45 s on the model plant: it holds the strong motion (5-95 % of the
 //! energy arrives between 28 and 52 s) and both saturation bursts (37 s and 42 s).
 
+mod common;
+
 use std::process::Command;
-use std::sync::atomic::AtomicBool;
 
 use sp120::config::Config;
 use sp120::controller::ControllerKind;
 use sp120::platform::Platform;
-use sp120::run::{run_closed_loop, NoObserver, RunSummary};
+use sp120::run::RunSummary;
 use sp120::scenario::Scenario;
 
 const CHICHI: &str = include_str!("../assets/scenarios/chichi.toml");
@@ -24,19 +25,7 @@ fn chichi() -> Scenario {
 }
 
 fn run(s: &Scenario, kind: ControllerKind) -> RunSummary {
-    let mut c = s.controller(kind).unwrap();
-    let mut b = s.backend().unwrap();
-    run_closed_loop(
-        &s.platform,
-        &s.config.kinematics,
-        &s.plan,
-        b.as_mut(),
-        c.as_mut(),
-        &mut NoObserver,
-        &AtomicBool::new(false),
-    )
-    .unwrap()
-    .summary
+    common::run_summary(s, kind)
 }
 
 fn rms(s: &RunSummary) -> [f64; 3] {

@@ -1,8 +1,11 @@
 //! The six axes' cam profiles over a window of the plan that follows the time index.
 
+use crate::backend::AxisCommands;
 use crate::cam::{CamMethod, CamProfile, CamWindow, Profile};
+use crate::kinematics::SliderVector;
 use crate::plan::Plan;
 use crate::platform::AXES;
+use crate::servo::AxisCommand;
 
 use super::ControllerError;
 
@@ -69,5 +72,24 @@ impl CamSet {
     /// Axis `i`'s cam position at `t_s` (m).
     pub fn eval(&self, i: usize, t_s: f64) -> f64 {
         self.profiles[i].eval(t_s)
+    }
+
+    /// The six setpoints at time index `t_s`: each axis's cam position, its planned velocity
+    /// scaled by the index `rate` (index seconds per wall second), and the force offset `loads`.
+    pub fn commands(
+        &self,
+        plan: &Plan,
+        t_s: f64,
+        rate: f64,
+        loads: &SliderVector,
+        out: &mut AxisCommands,
+    ) {
+        for (i, cmd) in out.iter_mut().enumerate() {
+            *cmd = AxisCommand {
+                position_m: self.eval(i, t_s),
+                velocity_m_s: plan.axis_at(i, t_s).1 * rate,
+                force_n: loads[i],
+            };
+        }
     }
 }

@@ -16,7 +16,6 @@ use crate::cam::{
     predict_master_position_m, solve_time_index, CamMethod, SolveOptions, TimeIndexQuery,
 };
 use crate::platform::AXES;
-use crate::servo::AxisCommand;
 
 /// How the master is chosen.
 #[derive(Debug, Clone, PartialEq)]
@@ -141,14 +140,8 @@ impl Controller for EcamController {
         };
 
         let rate = ((t_hat - t_lo) / plan_t).clamp(0.0, 2.0);
-        for (i, cmd) in commands.iter_mut().enumerate() {
-            let (_, v_plan, _) = self.predictor.plan().axis_at(i, t_hat);
-            *cmd = AxisCommand {
-                position_m: self.cams.eval(i, t_hat),
-                velocity_m_s: v_plan * rate,
-                force_n: loads[i],
-            };
-        }
+        self.cams
+            .commands(self.predictor.plan(), t_hat, rate, &loads, commands);
         self.time_index_s = t_hat;
         Ok(CycleReport {
             time_index_s: t_hat,

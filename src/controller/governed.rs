@@ -20,7 +20,6 @@ use crate::cam::CamMethod;
 use crate::config::{positive, ConfigError};
 use crate::kinematics::SliderVector;
 use crate::platform::AXES;
-use crate::servo::AxisCommand;
 
 /// The `[controller.governor]` section.
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
@@ -172,14 +171,8 @@ impl Controller for GovernedController {
         self.cams.follow(self.predictor.plan(), t_hat)?;
         let (g, d) = self.predictor.static_and_motion_loads_at(t_hat)?;
         let loads = g + d * (rate * rate);
-        for (i, cmd) in commands.iter_mut().enumerate() {
-            let (_, v_plan, _) = self.predictor.plan().axis_at(i, t_hat);
-            *cmd = AxisCommand {
-                position_m: self.cams.eval(i, t_hat),
-                velocity_m_s: v_plan * rate,
-                force_n: loads[i],
-            };
-        }
+        self.cams
+            .commands(self.predictor.plan(), t_hat, rate, &loads, commands);
         self.time_index_s = t_hat;
         Ok(CycleReport {
             time_index_s: t_hat,

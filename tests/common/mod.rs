@@ -37,3 +37,23 @@ pub fn shipped() -> (Config, Platform) {
 }
 
 pub mod ideal;
+
+/// Runs `kind` on the scenario's own plant with no observer, to the end of the plan.
+pub fn run_summary(
+    s: &sp120::scenario::Scenario,
+    kind: sp120::controller::ControllerKind,
+) -> sp120::run::RunSummary {
+    let mut c = s.controller(kind).expect("controller");
+    let mut b = s.backend().expect("backend");
+    sp120::run::run_closed_loop(
+        &s.platform,
+        &s.config.kinematics,
+        &s.plan,
+        b.as_mut(),
+        c.as_mut(),
+        &mut sp120::run::NoObserver,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+    .expect("run")
+    .summary
+}
