@@ -25,7 +25,12 @@ fn bench(c: &mut Criterion) {
             })
         })
         .collect();
-    let predictor = LoadPredictor::new(s.platform.clone(), s.plan.clone(), &s.config.kinematics);
+    let predictor = LoadPredictor::new(
+        s.platform.clone(),
+        s.plan.clone(),
+        &s.config.kinematics,
+        s.config.controller.load_model,
+    );
     let mut k = 0usize;
     c.bench_function("load prediction (baseline)", |b| {
         b.iter(|| {

@@ -1,12 +1,12 @@
-//! The rapier plant: one physics step of the full mechanism (13 bodies, 6 rails, 6 universal
-//! joints, 6 ball joints), and one 10 ms control period (`write`: the steps plus the read-back,
+//! The rapier plant in each formulation: one physics step of the full mechanism, and one 10 ms
+//! control period (`write`: the steps plus the read-back,
 //! the closure and clearance checks). The model plant's control period is the baseline in the
 //! same run, so the ratio survives a noisy machine.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sp120::backend::{AxisCommand, AxisCommands, ServoBackend};
 use sp120::config::Config;
-use sp120::plant::{ModelPlant, RapierPlant};
+use sp120::plant::{Formulation, ModelPlant, RapierPlant, RapierPlantSettings};
 use sp120::platform::Platform;
 
 fn moving(b: &mut dyn ServoBackend, k: &mut usize, base: &AxisCommands) {
@@ -20,40 +20,73 @@ fn moving(b: &mut dyn ServoBackend, k: &mut usize, base: &AxisCommands) {
     *k += 1;
 }
 
+fn rapier(cfg: &Config, p: &Platform, formulation: Formulation, iterations: usize) -> RapierPlant {
+    let settings = RapierPlantSettings {
+        formulation,
+        solver_iterations: iterations,
+        ..cfg.plant.rapier
+    };
+    let mut plant = RapierPlant::new(
+        p,
+        &cfg.kinematics,
+        settings,
+        cfg.servo,
+        cfg.run.control_period_s,
+        &p.cockpit.home,
+    )
+    .expect("rapier");
+    plant.configure().expect("configure");
+    plant.enable().expect("enable");
+    plant
+}
+
 fn bench(c: &mut Criterion) {
     let cfg = Config::shipped().expect("config");
     let p = Platform::shipped(&cfg.platform).expect("platform");
     let home = p.cockpit.home;
     let period = cfg.run.control_period_s;
+    let shipped = cfg.plant.rapier;
+    let base: AxisCommands = {
+        let s = rapier(&cfg, &p, shipped.formulation, shipped.solver_iterations)
+            .read()
+            .expect("read");
+        std::array::from_fn(|i| AxisCommand {
+            position_m: s[i].position_m,
+            ..Default::default()
+        })
+    };
 
-    let mut rapier = RapierPlant::new(
-        &p,
-        &cfg.kinematics,
-        cfg.plant.rapier,
-        cfg.servo,
-        period,
-        &home,
-    )
-    .expect("rapier");
-    rapier.configure().expect("configure");
-    rapier.enable().expect("enable");
-    let s = rapier.read().expect("read");
-    let base: AxisCommands = std::array::from_fn(|i| AxisCommand {
-        position_m: s[i].position_m,
-        ..Default::default()
-    });
-    c.bench_function("rapier physics step", |b| b.iter(|| rapier.physics_step()));
-    let mut k = 0;
-    c.bench_function("rapier control period", |b| {
-        b.iter(|| moving(&mut rapier, &mut k, &base))
-    });
-    eprintln!(
-        "rapier: closure error {:.3e} m; solver_iterations {}, internal_pgs_iterations {}, step {} s",
-        rapier.closure_error_m(),
-        cfg.plant.rapier.solver_iterations,
-        cfg.plant.rapier.internal_pgs_iterations,
-        cfg.plant.rapier.step_s
-    );
+    // The shipped settings, then the 13-body formulation at the substeps its closure needs (the
+    // README's table), then reduced coordinates.
+    for (name, formulation, iterations) in [
+        ("lumped", shipped.formulation, shipped.solver_iterations),
+        (
+            "impulse",
+            Formulation::Impulse,
+            2 * shipped.solver_iterations,
+        ),
+        (
+            "multibody",
+            Formulation::Multibody,
+            shipped.solver_iterations,
+        ),
+    ] {
+        let mut plant = rapier(&cfg, &p, formulation, iterations);
+        c.bench_function(&format!("rapier physics step ({name})"), |b| {
+            b.iter(|| plant.physics_step())
+        });
+        let mut k = 0;
+        c.bench_function(&format!("rapier control period ({name})"), |b| {
+            b.iter(|| moving(&mut plant, &mut k, &base))
+        });
+        eprintln!(
+            "rapier {name}: closure error {:.3e} m; solver_iterations {iterations}, internal_pgs_iterations {}, stabilization_iterations {}, step {} s",
+            plant.closure_error_m(),
+            shipped.internal_pgs_iterations,
+            shipped.stabilization_iterations,
+            shipped.step_s
+        );
+    }
 
     let mut model = ModelPlant::new(
         &p,

@@ -123,6 +123,7 @@ impl Scenario {
             self.platform.clone(),
             self.plan.clone(),
             &self.config.kinematics,
+            self.config.controller.load_model,
         );
         let c = &self.config.controller;
         Ok(match kind {

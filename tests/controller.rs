@@ -89,6 +89,7 @@ fn least_loaded_axis(s: &Scenario) -> usize {
         s.platform.clone(),
         s.plan.clone(),
         &s.config.kinematics,
+        s.config.controller.load_model,
     );
     let mut sq = SliderVector::zeros();
     for k in 0..s.plan.len() {

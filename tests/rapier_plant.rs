@@ -71,11 +71,28 @@ fn home_is_well_conditioned() {
     assert!(c < 10.0, "cond(J^-1) at home = {c}");
 }
 
-#[test]
-fn loops_stay_closed_over_a_60_s_sinusoid() {
-    let s = scenario("[plant]\nkind = \"rapier\"\n[motion.sinusoid]\nduration_s = 60.0\n");
+/// The `[plant.rapier]` overlay selecting a formulation. The 13-body `impulse` formulation
+/// needs twice the default solver substeps to hold the closure bounds (see the README's table).
+fn formulation(name: &str) -> String {
+    let substeps = if name == "impulse" {
+        "solver_iterations = 4\n"
+    } else {
+        ""
+    };
+    format!("[plant]\nkind = \"rapier\"\n[plant.rapier]\nformulation = \"{name}\"\n{substeps}")
+}
+
+fn loops_stay_closed_over_a_60_s_sinusoid(name: &str) {
+    let s = scenario(&format!(
+        "{}[motion.sinusoid]\nduration_s = 60.0\n",
+        formulation(name)
+    ));
     let summary = run(&s, &mut NoObserver);
     assert_eq!(summary.cycles, 6000);
+    eprintln!(
+        "{name}: closure {:.3e} m, FK vs body {:.3e} m over 60 s",
+        summary.max_closure_error_m, summary.fk_vs_body_pose_m
+    );
     assert!(
         summary.max_closure_error_m < 1e-4,
         "largest ball-joint separation {:.3e} m",
@@ -93,8 +110,35 @@ fn loops_stay_closed_over_a_60_s_sinusoid() {
 }
 
 #[test]
-fn quasi_static_loads_match_virtual_work_at_20_poses() {
-    let (cfg, p) = shipped();
+fn loops_stay_closed_lumped() {
+    loops_stay_closed_over_a_60_s_sinusoid("lumped");
+}
+
+#[test]
+fn loops_stay_closed_impulse() {
+    loops_stay_closed_over_a_60_s_sinusoid("impulse");
+}
+
+#[test]
+fn loops_stay_closed_multibody() {
+    loops_stay_closed_over_a_60_s_sinusoid("multibody");
+}
+
+#[test]
+fn quasi_static_loads_lumped() {
+    quasi_static_loads_match_virtual_work_at_20_poses("lumped");
+}
+
+#[test]
+fn quasi_static_loads_impulse() {
+    quasi_static_loads_match_virtual_work_at_20_poses("impulse");
+}
+
+/// (The multibody formulation starts at home only.)
+fn quasi_static_loads_match_virtual_work_at_20_poses(name: &str) {
+    let (_, p) = shipped();
+    let cfg = Config::from_overlay_texts(&[("test overlay", &formulation(name))]).unwrap();
+    let mut worst: f64 = 0.0;
     let mut rng = Rng::new(42);
     let mut tested = 0;
     while tested < 20 {
@@ -151,6 +195,7 @@ fn quasi_static_loads_match_virtual_work_at_20_poses() {
         let expect = predicted_loads(&p, &CockpitMotion::at_rest(actual));
         let scale = expect.amax();
         let err = (mean - expect).amax();
+        worst = worst.max(err / scale);
         assert!(
             err < 0.02 * scale,
             "pose {:?}: read back {mean:?}, J^T F + links + sliders {expect:?}",
@@ -160,6 +205,10 @@ fn quasi_static_loads_match_virtual_work_at_20_poses() {
         let without = expect - link_loads_static(&p, &actual);
         assert!((mean - without).amax() > 0.02 * scale);
     }
+    eprintln!(
+        "{name}: worst quasi-static load error {:.3} % of the largest load",
+        100.0 * worst
+    );
 }
 
 fn link_loads_static(p: &Platform, pose: &Pose) -> SliderVector {
@@ -193,11 +242,26 @@ impl RunObserver for Forces {
 }
 
 #[test]
-fn dynamic_loads_match_the_prediction_within_5_percent_rms() {
-    let s = scenario(
-        "[plant]\nkind = \"rapier\"\n[motion.sinusoid]\nduration_s = 6.0\nramp_s = 1.0\n\
-         components = [{ axis = \"x\", amplitude = 0.1, frequency_hz = 0.5, phase_rad = 0.0 }]\n",
-    );
+fn dynamic_loads_lumped() {
+    dynamic_loads_match_the_prediction_within_5_percent_rms("lumped");
+}
+
+#[test]
+fn dynamic_loads_impulse() {
+    dynamic_loads_match_the_prediction_within_5_percent_rms("impulse");
+}
+
+#[test]
+fn dynamic_loads_multibody() {
+    dynamic_loads_match_the_prediction_within_5_percent_rms("multibody");
+}
+
+fn dynamic_loads_match_the_prediction_within_5_percent_rms(name: &str) {
+    let s = scenario(&format!(
+        "{}[motion.sinusoid]\nduration_s = 6.0\nramp_s = 1.0\n\
+         components = [{{ axis = \"x\", amplitude = 0.1, frequency_hz = 0.5, phase_rad = 0.0 }}]\n",
+        formulation(name)
+    ));
     let mut obs = Forces {
         read: Vec::new(),
         saturated: Vec::new(),
@@ -215,6 +279,10 @@ fn dynamic_loads_match_the_prediction_within_5_percent_rms() {
         sq += expect.norm_squared();
     }
     let rel = (sq_err / sq).sqrt();
+    eprintln!(
+        "{name}: RMS load error {:.3} % of the RMS load",
+        100.0 * rel
+    );
     assert!(rel < 0.05, "RMS error {:.2} % of the RMS load", 100.0 * rel);
 }
 

@@ -102,6 +102,16 @@ pub enum VelocityEstimate {
     PlannedInstant,
 }
 
+/// Which loads the controller predicts, for master selection and the force feed-forward.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadModel {
+    /// The paper's `tau = J^T F` for the cockpit (Eq. 28) plus each slider's own inertia.
+    Cockpit,
+    /// `Cockpit` plus the links' weight and inertia by virtual work (`loads::link_loads`).
+    Full,
+}
+
 /// The `[controller]` section.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -110,6 +120,8 @@ pub struct ControllerSettings {
     pub kind: String,
     /// The master axis of `fixed` (1-based).
     pub fixed_master: usize,
+    /// The loads predicted for master selection and the force feed-forward.
+    pub load_model: LoadModel,
     /// N: planned points per cam profile (t_VR = N T).
     pub window_points: usize,
     /// `auto`, `polynomial` or `piecewise_linear`.

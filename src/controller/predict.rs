@@ -2,29 +2,47 @@
 
 use std::sync::Arc;
 
-use super::ControllerError;
+use super::{ControllerError, LoadModel};
 use crate::config::KinematicsSettings;
-use crate::kinematics::{inverse_unchecked, InverseJacobian, Jacobian, SliderVector};
-use crate::loads::{cockpit_joint_loads, slider_inertia_loads, CockpitMotion};
+use crate::kinematics::{
+    inverse_unchecked, InverseJacobian, InverseSolution, Jacobian, SliderVector,
+};
+use crate::loads::{cockpit_joint_loads, link_loads, slider_inertia_loads, CockpitMotion};
 use crate::plan::Plan;
 use crate::platform::{Platform, AXES};
 
-/// Computes `tau = J^T F` for the cockpit plus each slider's own inertia, for the planned motion
-/// at a time index. This is both the master-selection criterion and the force feed-forward.
+/// Computes `tau = J^T F` for the cockpit plus each slider's own inertia (and, with
+/// [`LoadModel::Full`], the links' weight and inertia), for the planned motion at a time index.
+/// This is both the master-selection criterion and the force feed-forward.
 #[derive(Debug, Clone)]
 pub struct LoadPredictor {
     platform: Arc<Platform>,
     plan: Arc<Plan>,
     max_condition_number: f64,
+    model: LoadModel,
+}
+
+/// The planned state at one time index that the loads are computed from.
+struct Planned {
+    motion: CockpitMotion,
+    ik: InverseSolution,
+    jacobian: Jacobian,
+    accels: SliderVector,
 }
 
 impl LoadPredictor {
     /// A predictor for `plan` on `platform`.
-    pub fn new(platform: Arc<Platform>, plan: Arc<Plan>, kinematics: &KinematicsSettings) -> Self {
+    pub fn new(
+        platform: Arc<Platform>,
+        plan: Arc<Plan>,
+        kinematics: &KinematicsSettings,
+        model: LoadModel,
+    ) -> Self {
         Self {
             platform,
             plan,
             max_condition_number: kinematics.max_condition_number,
+            model,
         }
     }
 
@@ -33,23 +51,40 @@ impl LoadPredictor {
         &self.plan
     }
 
-    /// The planned motion at `t_s`, its Jacobian and the planned slider accelerations.
-    fn at(&self, t_s: f64) -> Result<(CockpitMotion, Jacobian, SliderVector), ControllerError> {
+    /// The planned motion at `t_s`, its inverse kinematics and Jacobian, and the planned slider
+    /// accelerations.
+    fn at(&self, t_s: f64) -> Result<Planned, ControllerError> {
         let err = |source| ControllerError::Kinematics { t_s, source };
         let motion = self.plan.motion_at(t_s);
         let ik = inverse_unchecked(&self.platform, &motion.pose).map_err(err)?;
-        let j = InverseJacobian::new(&self.platform, &ik)
+        let jacobian = InverseJacobian::new(&self.platform, &ik)
             .and_then(|ji| ji.invert(self.max_condition_number))
             .map_err(err)?;
         let accels = SliderVector::from_fn(|i, _| self.plan.axis_at(i, t_s).2);
-        Ok((motion, j, accels))
+        Ok(Planned {
+            motion,
+            ik,
+            jacobian,
+            accels,
+        })
+    }
+
+    /// The loads of the configured model for `p` with its motion replaced by `motion`.
+    fn loads(&self, p: &Planned, motion: &CockpitMotion, accels: &SliderVector) -> SliderVector {
+        let base = cockpit_joint_loads(&self.platform, &p.jacobian, motion)
+            + slider_inertia_loads(&self.platform, accels);
+        match self.model {
+            LoadModel::Cockpit => base,
+            LoadModel::Full => {
+                base + link_loads(&self.platform, &p.ik, &p.jacobian, motion, accels)
+            }
+        }
     }
 
     /// The planned loads at time index `t_s` (N).
     pub fn loads_at(&self, t_s: f64) -> Result<SliderVector, ControllerError> {
-        let (motion, j, accels) = self.at(t_s)?;
-        Ok(cockpit_joint_loads(&self.platform, &j, &motion)
-            + slider_inertia_loads(&self.platform, &accels))
+        let p = self.at(t_s)?;
+        Ok(self.loads(&p, &p.motion, &p.accels))
     }
 
     /// The planned loads at `t_s` split into the static part `g` (the weights held still at the
@@ -60,11 +95,13 @@ impl LoadPredictor {
         &self,
         t_s: f64,
     ) -> Result<(SliderVector, SliderVector), ControllerError> {
-        let (motion, j, accels) = self.at(t_s)?;
-        let full = cockpit_joint_loads(&self.platform, &j, &motion)
-            + slider_inertia_loads(&self.platform, &accels);
-        let still = cockpit_joint_loads(&self.platform, &j, &CockpitMotion::at_rest(motion.pose))
-            + slider_inertia_loads(&self.platform, &SliderVector::zeros());
+        let p = self.at(t_s)?;
+        let full = self.loads(&p, &p.motion, &p.accels);
+        let still = self.loads(
+            &p,
+            &CockpitMotion::at_rest(p.motion.pose),
+            &SliderVector::zeros(),
+        );
         Ok((still, full - still))
     }
 }

@@ -1,9 +1,10 @@
 //! The `rapier` plant: the SP-120's sliders, links and cockpit as a closed-chain rigid-body model
 //! in rapier3d, driven through the [`ServoBackend`] interface.
 //!
-//! - [`world`]: the world built from `urdf/sp120.urdf` with rapier3d-urdf plus the six
-//!   `<loop_closure>` ball joints, in one of two [`Formulation`]s, and the read-back of slider
-//!   states, cockpit pose and closure error;
+//! - [`build`]: the world built from `urdf/sp120.urdf` with rapier3d-urdf plus the six
+//!   `<loop_closure>` ball joints, in one of three [`Formulation`]s;
+//! - [`world`]: the mechanism's read-back (slider states, cockpit pose, closure error) and
+//!   placing it at a pose;
 //! - [`clearance`]: link-to-link and link-to-cockpit clearance with parry3d;
 //! - [`settings`]: the `[plant.rapier]` section.
 //!
@@ -19,6 +20,9 @@
 //! hold over one physics step, works with both formulations, and is known exactly, so the force
 //! read back in [`AxisState::force_n`] is the force the actuator applied during the last physics
 //! step of the period (the rail damping is friction, not actuator force, and is not included).
+//! In the `lumped` formulation, where the slider is part of its link, the force acts at the
+//! link's lower joint centre, the point that carries the slider's mass, and the slider's position
+//! and velocity are that point's along the rail.
 //!
 //! # Start
 //!
@@ -26,13 +30,12 @@
 //! body there directly (sliders by inverse kinematics, links along the line between their
 //! joint centres, the cockpit at the pose); the multibody formulation starts at home only.
 
+mod build;
 mod clearance;
 mod settings;
 mod world;
 
 pub use settings::{Formulation, RapierPlantSettings};
-
-use rapier3d::prelude::RigidBodyHandle;
 
 use crate::backend::{
     check_commands, AxisCommands, AxisFlags, AxisState, AxisStates, BackendError, Lifecycle,
@@ -42,7 +45,7 @@ use crate::config::KinematicsSettings;
 use crate::kinematics::{inverse, InverseJacobian, Pose, SliderVector};
 use crate::platform::{Platform, AXES};
 use crate::servo::{AxisCommand, ServoLaw, ServoParams};
-use world::{vec3, Mechanism};
+use world::Mechanism;
 
 const NAME: &str = "rapier";
 
@@ -179,11 +182,7 @@ impl RapierPlant {
             self.force_n[i] = out.force_n;
             flags[i].force_saturated = out.force_saturated;
             flags[i].command_saturated = out.command_saturated;
-            let axis = self.mech.rails[i].axis_base;
-            let h: RigidBodyHandle = self.mech.sliders[i];
-            let body = &mut self.mech.world.bodies[h];
-            body.reset_forces(false);
-            body.add_force(vec3(&(axis * (out.force_n - damping * v))), false);
+            self.mech.set_slider_force(i, out.force_n - damping * v);
         }
         self.mech.world.step();
         flags

@@ -11,6 +11,11 @@ pub enum Formulation {
     /// Every joint an impulse joint (full coordinates): 13 bodies, a universal joint at each
     /// slider, six ball joints at the cockpit. Motor and constraint impulses can be read back.
     Impulse,
+    /// Every joint an impulse joint, each slider lumped into its link as a point mass at the
+    /// lower joint centre (exact: a slider only translates, with that centre): 7 bodies, the
+    /// rail as two generic joints from the guideway to the link. Half the constraint rows of
+    /// `impulse`, and shorter chains for the solver to propagate the cockpit's load along.
+    Lumped,
     /// The URDF tree (rails, the two revolute joints of each universal joint through its cross)
     /// as multibody joints in reduced coordinates; the six ball joints that close the loops are
     /// impulse joints, because a multibody cannot hold a loop.
