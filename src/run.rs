@@ -168,6 +168,10 @@ pub struct RunSummary {
     pub master_switches: usize,
     /// Share of cycles with any axis at its force limit.
     pub saturated_fraction: f64,
+    /// The largest setpoint acceleration of any axis, the second difference of its setpoints
+    /// over `T^2` (m/s^2): the plan's own acceleration plus the command jitter of the time index.
+    /// This is what the supervisor's `max_acceleration_m_s2` is checked against.
+    pub max_setpoint_acceleration_m_s2: f64,
     /// Time-index fallbacks.
     pub fallbacks: FallbackCounts,
     /// Wall time of one controller update (ns); varies with the machine, unlike the rest.
@@ -272,6 +276,7 @@ pub fn run_closed_loop(
         // The index is the setpoints' time; the wall clock for them is (k+1)T.
         let lag_s = (((k + 1) as f64 * period).min(plan.end_s()) - report.time_index_s).max(0.0);
         acc.add(&actual, &planned, &states, &report, lag_s, truth.as_ref());
+        acc.add_setpoints(&commands, period);
         if let Some(s) = report.switch {
             switches.push(s);
         }
@@ -315,6 +320,9 @@ struct Accumulator {
     max_closure: f64,
     min_clearance: Option<f64>,
     fk_vs_body: f64,
+    /// The last two setpoints, newest first, once there are that many.
+    setpoints: Vec<[f64; AXES]>,
+    max_setpoint_accel: f64,
 }
 
 /// The largest distance between where two cockpit poses put an upper ball joint (m).
@@ -328,6 +336,18 @@ fn pose_distance(platform: &Platform, a: &Pose, b: &Pose) -> f64 {
 }
 
 impl Accumulator {
+    fn add_setpoints(&mut self, commands: &AxisCommands, period_s: f64) {
+        let p: [f64; AXES] = std::array::from_fn(|i| commands[i].position_m);
+        if let [p1, p2] = self.setpoints[..] {
+            for i in 0..AXES {
+                let a = (p[i] - 2.0 * p1[i] + p2[i]) / (period_s * period_s);
+                self.max_setpoint_accel = self.max_setpoint_accel.max(a.abs());
+            }
+        }
+        self.setpoints.insert(0, p);
+        self.setpoints.truncate(2);
+    }
+
     fn add(
         &mut self,
         actual: &Pose,
@@ -402,6 +422,7 @@ impl Accumulator {
             max_time_index_lag_s: self.max_lag,
             master_switches,
             saturated_fraction: self.saturated as f64 / n,
+            max_setpoint_acceleration_m_s2: self.max_setpoint_accel,
             fallbacks: self.fallbacks,
             controller_cycle_ns: Percentiles {
                 median: pick(0.5),

@@ -104,3 +104,89 @@ fn bad_input_exits_non_zero_with_a_clear_message() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn compare_runs_every_fixed_master_and_writes_its_report() {
+    let dir = std::env::temp_dir().join(format!("sp120-compare-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = sp120(&[
+        "compare",
+        "--scenario",
+        "assets/scenarios/sinusoid.toml",
+        "--plant",
+        "model",
+        "--duration",
+        "3",
+        "--controllers",
+        "switching,fixed:all,independent",
+        "--report",
+        dir.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("| fixed:6 |"), "{stdout}");
+    assert!(stdout.contains("(the best fixed master)"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 8);
+    let ratios = v["switching_over_fixed"].as_array().unwrap();
+    assert_eq!(ratios.len(), 6);
+    // Each ratio is the quotient of the two runs' RMS roll errors in the same file.
+    let roll = |label: &str| {
+        v["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["controller"] == label)
+            .unwrap()["rms_attitude_error_rad"]["roll"]
+            .as_f64()
+            .unwrap()
+    };
+    let r3 = ratios.iter().find(|r| r["fixed"] == "fixed:3").unwrap()["ratio"][0]
+        .as_f64()
+        .unwrap();
+    assert!((r3 - roll("switching") / roll("fixed:3")).abs() < 1e-12);
+    for f in [
+        "table3.md",
+        "roll_error.png",
+        "pitch_error.png",
+        "yaw_error.png",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn compare_fails_naming_the_trip_when_every_controller_stops() {
+    let dir = std::env::temp_dir().join(format!("sp120-compare-trip-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A following-error window no servo can hold.
+    let scenario = dir.join("tight.toml");
+    let sinusoid = std::fs::read_to_string("assets/scenarios/sinusoid.toml").unwrap();
+    std::fs::write(
+        &scenario,
+        format!("{sinusoid}\n[supervisor]\nfollowing_error_m = 1e-7\n"),
+    )
+    .unwrap();
+    let out = sp120(&[
+        "compare",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--plant",
+        "model",
+        "--duration",
+        "3",
+        "--controllers",
+        "switching,independent",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("every controller stopped"), "{stderr}");
+    assert!(stderr.contains("FollowingError"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

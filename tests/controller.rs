@@ -80,6 +80,24 @@ fn ecam_on_an_ideal_plant_reproduces_the_plan() {
             r.rms_translation_error_m
         );
         assert!(rpy(&r).iter().all(|e| *e < 1e-9), "{kind:?}: {:?}", rpy(&r));
+        // The setpoints are the plan's points (cycle k commands point k + 1), so their peak
+        // acceleration is the plan's second difference: no command jitter.
+        let t = s.plan.period_s();
+        let expect = (2..s.plan.len() - 1)
+            .flat_map(|k| {
+                let (a, b, c) = (
+                    s.plan.sliders_at(k + 1),
+                    s.plan.sliders_at(k),
+                    s.plan.sliders_at(k - 1),
+                );
+                (0..6).map(move |i| ((a[i] - 2.0 * b[i] + c[i]) / (t * t)).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            (r.max_setpoint_acceleration_m_s2 - expect).abs() < 1e-6 * expect,
+            "{kind:?}: {} vs the plan's {expect}",
+            r.max_setpoint_acceleration_m_s2
+        );
     }
 }
 
@@ -187,4 +205,25 @@ fn with_saturation_the_governed_index_beats_all_three() {
     }
     // It pays with lag, which it recovers: bounded well below a second here.
     assert!(governed.max_time_index_lag_s < 0.2);
+}
+
+#[test]
+fn controller_lists_expand_fixed_all_and_name_a_bad_entry() {
+    let kinds = ControllerKind::parse_list("switching,fixed:all,independent", 1).unwrap();
+    let labels: Vec<String> = kinds.iter().map(|k| k.label()).collect();
+    assert_eq!(
+        labels,
+        [
+            "switching",
+            "fixed:1",
+            "fixed:2",
+            "fixed:3",
+            "fixed:4",
+            "fixed:5",
+            "fixed:6",
+            "independent"
+        ]
+    );
+    let e = ControllerKind::parse_list("switching,fixed:7", 1).unwrap_err();
+    assert!(e.to_string().contains("fixed master axis 7"), "{e}");
 }

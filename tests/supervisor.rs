@@ -386,3 +386,40 @@ fn lost_frames_are_counted_and_too_many_stop_the_run() {
     assert!(tripped);
     assert_eq!(s.trip().unwrap().kind, TripKind::Watchdog);
 }
+
+#[test]
+fn peaks_are_the_controller_s_setpoints_not_the_supervisor_s_own_ramps() {
+    let (mut s, _log, p) = supervised_ideal();
+    let h = home(&p);
+    s.approach(&at(&h), &AtomicBool::new(false)).unwrap();
+    // Axis 2 follows 1 cm (1 - cos) at 2 Hz from rest at home; the run ends at full speed, so
+    // the controlled stop decelerates at the supervisor's limit (20 m/s^2), far above the
+    // motion's 1.6 m/s^2.
+    let t = 0.01;
+    let w = std::f64::consts::TAU * 2.0;
+    let mut sent = vec![h, h];
+    for k in 1..=62 {
+        let mut x = h;
+        x[1] += 0.01 * (1.0 - (w * k as f64 * t).cos());
+        s.write(&at(&x)).unwrap();
+        s.read().unwrap();
+        sent.push(x);
+    }
+    s.conclude(false).unwrap();
+    let expect = sent
+        .windows(3)
+        .map(|w| ((w[2][1] - 2.0 * w[1][1] + w[0][1]) / (t * t)).abs())
+        .fold(0.0, f64::max);
+    let peaks = s.report().peaks;
+    assert!(expect > 1.0 && expect < 2.0, "{expect}");
+    assert!((peaks.setpoint_acceleration_m_s2.value - expect).abs() < 1e-9);
+    assert_eq!(peaks.setpoint_acceleration_m_s2.axis, 2);
+    let v_expect = sent
+        .windows(2)
+        .map(|w| ((w[1][1] - w[0][1]) / t).abs())
+        .fold(0.0, f64::max);
+    assert!((peaks.setpoint_velocity_m_s.value - v_expect).abs() < 1e-9);
+    // The ideal backend is exactly where it was told to be.
+    assert_eq!(peaks.following_error_m.value, 0.0);
+    assert!(s.report().stop_cycles > 1);
+}

@@ -80,6 +80,20 @@ impl ControllerKind {
         }
     }
 
+    /// A comma-separated list of [`Self::parse`] names, where `fixed:all` stands for the six
+    /// fixed masters `fixed:1` to `fixed:6`.
+    pub fn parse_list(text: &str, default_fixed: usize) -> Result<Vec<Self>, ConfigError> {
+        let mut kinds = Vec::new();
+        for name in text.split(',') {
+            if name.trim() == "fixed:all" {
+                kinds.extend((0..AXES).map(Self::Fixed));
+            } else {
+                kinds.push(Self::parse(name, default_fixed)?);
+            }
+        }
+        Ok(kinds)
+    }
+
     /// The name used in reports: `switching`, `fixed:i` (1-based) or `independent`.
     pub fn label(&self) -> String {
         match self {

@@ -26,7 +26,7 @@ mod supervised;
 use serde::{Deserialize, Serialize};
 
 pub use ramp::Ramp;
-pub use supervised::{Supervised, SupervisorReport, WatchdogCounts};
+pub use supervised::{Peak, Supervised, SupervisorPeaks, SupervisorReport, WatchdogCounts};
 
 use crate::backend::{AxisCommands, AxisStates};
 use crate::config::{positive, ConfigError};

@@ -26,6 +26,42 @@ pub struct WatchdogCounts {
     pub consecutive: usize,
 }
 
+/// The largest value a supervised quantity reached, and where.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Peak {
+    /// The largest magnitude seen.
+    pub value: f64,
+    /// The axis (1-based) it was seen on; 0 before any cycle.
+    pub axis: usize,
+    /// The supervised cycle it was seen in.
+    pub cycle: u64,
+}
+
+impl Peak {
+    fn update(&mut self, value: f64, axis: usize, cycle: u64) {
+        if value.abs() > self.value {
+            *self = Self {
+                value: value.abs(),
+                axis: axis + 1,
+                cycle,
+            };
+        }
+    }
+}
+
+/// The peaks of the checked quantities while the controller drove the axes (the supervisor's
+/// own soft start, stop and park are within the limits by construction and left out): how close
+/// the controller came to each limit.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SupervisorPeaks {
+    /// Setpoint velocity `(c - prev) / T` (m/s).
+    pub setpoint_velocity_m_s: Peak,
+    /// Setpoint acceleration `(c - 2 prev + prev2) / T^2` (m/s^2).
+    pub setpoint_acceleration_m_s2: Peak,
+    /// Following error, setpoint less measured position (m).
+    pub following_error_m: Peak,
+}
+
 /// What the supervisor did during a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SupervisorReport {
@@ -39,6 +75,8 @@ pub struct SupervisorReport {
     pub park_cycles: u64,
     /// Watchdog counts.
     pub watchdog: WatchdogCounts,
+    /// How close the accepted setpoints and the measured states came to the limits.
+    pub peaks: SupervisorPeaks,
     /// The backend's real-time cycle timing, where it has one.
     pub timing: Option<CycleTiming>,
 }
@@ -56,6 +94,9 @@ pub struct Supervised {
     cycle: u64,
     trip: Option<Trip>,
     watchdog: WatchdogCounts,
+    peaks: SupervisorPeaks,
+    /// Between the soft start and the controlled stop: the controller's setpoints.
+    controlling: bool,
     soft_start_cycles: u64,
     stop_cycles: u64,
     park_cycles: u64,
@@ -82,6 +123,8 @@ impl Supervised {
             cycle: 0,
             trip: None,
             watchdog: WatchdogCounts::default(),
+            peaks: SupervisorPeaks::default(),
+            controlling: false,
             soft_start_cycles: 0,
             stop_cycles: 0,
             park_cycles: 0,
@@ -106,6 +149,7 @@ impl Supervised {
             stop_cycles: self.stop_cycles,
             park_cycles: self.park_cycles,
             watchdog: self.watchdog,
+            peaks: self.peaks,
             timing: self.inner.timing(),
         }
     }
@@ -304,6 +348,12 @@ impl ServoBackend for Supervised {
         if let Err(b) = self.limits.check_states(&s, Some(&self.prev)) {
             return Err(self.trip_on(b));
         }
+        if self.controlling {
+            for (i, a) in s.iter().enumerate() {
+                let e = self.prev[i] - a.position_m;
+                self.peaks.following_error_m.update(e, i, self.cycle);
+            }
+        }
         Ok(s)
     }
 
@@ -333,6 +383,17 @@ impl ServoBackend for Supervised {
                 return Err(e);
             }
             Err(e) => return Err(e),
+        }
+        let t = self.limits.period_s;
+        for (i, c) in commands.iter().enumerate().filter(|_| self.controlling) {
+            let (p, p1, p2) = (c.position_m, self.prev[i], self.prev2[i]);
+            let peaks = &mut self.peaks;
+            peaks
+                .setpoint_velocity_m_s
+                .update((p - p1) / t, i, self.cycle);
+            peaks
+                .setpoint_acceleration_m_s2
+                .update((p - 2.0 * p1 + p2) / (t * t), i, self.cycle);
         }
         self.prev2 = self.prev;
         self.prev = std::array::from_fn(|i| commands[i].position_m);
@@ -373,11 +434,13 @@ impl ServoBackend for Supervised {
             return Ok(());
         }
         self.soft_start_cycles += self.settle(&target, "soft start")?;
+        self.controlling = true;
         Ok(())
     }
 
     /// A controlled stop of all axes together, then parking.
     fn conclude(&mut self, _stopped: bool) -> Result<(), BackendError> {
+        self.controlling = false;
         if self.trip.is_some() || self.inner.lifecycle() != Lifecycle::Active {
             return Ok(());
         }

@@ -24,8 +24,9 @@ pub struct CompareArgs {
     /// The scenario (default: the built-in default scenario).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
-    /// Comma-separated controllers: switching, fixed, fixed:i, independent.
-    #[arg(long, default_value = "switching,fixed,independent")]
+    /// Comma-separated controllers: switching, fixed (the config's fixed_master), fixed:i,
+    /// fixed:all (all six fixed masters), independent, governed.
+    #[arg(long, default_value = "switching,fixed:all,independent,governed")]
     pub controllers: String,
     /// Comma-separated control rates (Hz) for the rate study; none by default.
     #[arg(long)]
@@ -48,25 +49,41 @@ pub struct CompareArgs {
 pub struct CompareReport {
     /// One run per controller at the scenario's rate.
     pub runs: Vec<RunReport>,
-    /// RMS switching / RMS fixed for roll, pitch, yaw, when both ran.
-    pub switching_over_fixed: Option<[f64; 3]>,
+    /// RMS switching / RMS fixed for roll, pitch, yaw, for every fixed master that ran.
+    pub switching_over_fixed: Vec<FixedRatio>,
     /// The paper's Table 3 ratios (0.49, 0.58, 0.35).
     pub paper_switching_over_fixed: [f64; 3],
     /// The rate study: runs at each rate.
     pub rates: Vec<RunReport>,
+    /// Runs that ended early (a supervisor trip, a plant fault), with the reason.
+    pub stopped: Vec<Stopped>,
     /// The ground-motion processing, if the scenario has one.
     pub ground_motion: Option<sp120::motion::ground::ProcessingReport>,
+}
+
+/// A run that ended before the end of the plan.
+#[derive(Debug, Serialize)]
+pub struct Stopped {
+    /// The controller.
+    pub controller: String,
+    /// The rate of the rate study it belonged to, if any (Hz).
+    pub rate_hz: Option<f64>,
+    /// Why it stopped.
+    pub reason: String,
+}
+
+/// Master switching against one fixed master.
+#[derive(Debug, Serialize)]
+pub struct FixedRatio {
+    /// The fixed master, `fixed:i`.
+    pub fixed: String,
+    /// RMS switching / RMS fixed: roll, pitch, yaw.
+    pub ratio: [f64; 3],
 }
 
 /// The paper's Table 3 (rad): conventional (fixed master) and master switching.
 const PAPER_FIXED: [f64; 3] = [0.0015150, 0.003427, 0.0004285];
 const PAPER_SWITCHING: [f64; 3] = [0.0007445, 0.001988, 0.0001499];
-
-fn parse_controllers(text: &str, default_fixed: usize) -> anyhow::Result<Vec<ControllerKind>> {
-    text.split(',')
-        .map(|c| Ok(ControllerKind::parse(c, default_fixed)?))
-        .collect()
-}
 
 fn build(args: &CompareArgs, rate_hz: Option<f64>) -> anyhow::Result<Scenario> {
     use toml::Value::{Float, String as Text};
@@ -97,9 +114,12 @@ fn rms(r: &RunReport) -> [f64; 3] {
 
 pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     let scenario = build(args, None)?;
-    let kinds = parse_controllers(&args.controllers, scenario.config.controller.fixed_master)?;
+    let kinds =
+        ControllerKind::parse_list(&args.controllers, scenario.config.controller.fixed_master)?;
     let stop = AtomicBool::new(false);
     let mut runs = Vec::new();
+    let mut ran = Vec::new();
+    let mut stopped = Vec::new();
     let mut traces = Vec::new();
     for &kind in &kinds {
         let mut progress = Progress::new(scenario.plan.len() - 1, &kind.label());
@@ -111,10 +131,26 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
             &stop,
         );
         progress.finish();
-        runs.push(report.with_context(|| format!("controller {}", kind.label()))?);
-        traces.push((kind, trace));
+        // A controller that trips the supervisor is a result, not a failure of the comparison.
+        match report {
+            Ok(r) => {
+                runs.push(r);
+                ran.push(kind);
+                traces.push((kind, trace));
+            }
+            Err(e) => stopped.push(Stopped {
+                controller: kind.label(),
+                rate_hz: None,
+                reason: format!("{e:#}"),
+            }),
+        }
     }
-    let ratio = ratio_of(&kinds, &runs);
+    anyhow::ensure!(
+        !runs.is_empty(),
+        "every controller stopped; the first: {}",
+        stopped[0].reason
+    );
+    let ratio = ratio_of(&ran, &runs);
 
     let mut rate_runs = Vec::new();
     if let Some(rates) = &args.rates {
@@ -129,7 +165,14 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
                     Progress::new(s.plan.len() - 1, &format!("{} {hz} Hz", kind.label()));
                 let report = run_scenario(&s, kind, &mut progress, &stop);
                 progress.finish();
-                rate_runs.push(report.with_context(|| format!("{} at {hz} Hz", kind.label()))?);
+                match report {
+                    Ok(r) => rate_runs.push(r),
+                    Err(e) => stopped.push(Stopped {
+                        controller: kind.label(),
+                        rate_hz: Some(hz),
+                        reason: format!("{e:#}"),
+                    }),
+                }
             }
         }
     }
@@ -138,6 +181,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         switching_over_fixed: ratio,
         paper_switching_over_fixed: std::array::from_fn(|c| PAPER_SWITCHING[c] / PAPER_FIXED[c]),
         rates: rate_runs,
+        stopped,
         ground_motion: scenario.ground_motion.clone(),
     };
     let table = table3(&out);
@@ -149,13 +193,23 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn ratio_of(kinds: &[ControllerKind], runs: &[RunReport]) -> Option<[f64; 3]> {
-    let sw = kinds.iter().position(|k| *k == ControllerKind::Switching)?;
-    let fx = kinds
+fn ratio_of(kinds: &[ControllerKind], runs: &[RunReport]) -> Vec<FixedRatio> {
+    let Some(sw) = kinds.iter().position(|k| *k == ControllerKind::Switching) else {
+        return Vec::new();
+    };
+    let a = rms(&runs[sw]);
+    kinds
         .iter()
-        .position(|k| matches!(k, ControllerKind::Fixed(_)))?;
-    let (a, b) = (rms(&runs[sw]), rms(&runs[fx]));
-    Some(std::array::from_fn(|c| a[c] / b[c]))
+        .zip(runs)
+        .filter(|(k, _)| matches!(k, ControllerKind::Fixed(_)))
+        .map(|(k, r)| {
+            let b = rms(r);
+            FixedRatio {
+                fixed: k.label(),
+                ratio: std::array::from_fn(|c| a[c] / b[c]),
+            }
+        })
+        .collect()
 }
 
 /// Table 3 and the rest as Markdown.
@@ -172,36 +226,62 @@ fn table3(r: &CompareReport) -> String {
         first.cam.content_hz,
         first.cam.threshold_hz
     );
-    let _ = writeln!(s, "| controller | RMS roll (rad) | RMS pitch (rad) | RMS yaw (rad) | max roll | max pitch | max yaw | max lag (s) | saturated | switches | fallbacks (no root / still) |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| controller | RMS roll (rad) | RMS pitch (rad) | RMS yaw (rad) | max roll | max pitch | max yaw | max lag (s) | saturated | max setpoint accel (m/s^2) | switches | fallbacks (no root / still) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for run in &r.runs {
         let m = &run.summary;
         let (a, x) = (m.rms_attitude_error_rad, m.max_attitude_error_rad);
         let _ = writeln!(
             s,
-            "| {} | {:.4e} | {:.4e} | {:.4e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} % | {} | {} / {} |",
+            "| {} | {:.4e} | {:.4e} | {:.4e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} % | {:.1} | {} | {} / {} |",
             m.controller, a.roll, a.pitch, a.yaw, x.roll, x.pitch, x.yaw,
-            m.max_time_index_lag_s, 100.0 * m.saturated_fraction, m.master_switches,
+            m.max_time_index_lag_s, 100.0 * m.saturated_fraction,
+            m.max_setpoint_acceleration_m_s2, m.master_switches,
             m.fallbacks.no_root, m.fallbacks.flat
         );
     }
     let _ = writeln!(
         s,
-        "| paper: conventional | {:.4e} | {:.4e} | {:.4e} | | | | | | | |",
+        "| paper: conventional | {:.4e} | {:.4e} | {:.4e} | | | | | | | | |",
         PAPER_FIXED[0], PAPER_FIXED[1], PAPER_FIXED[2]
     );
     let _ = writeln!(
         s,
-        "| paper: master switching | {:.4e} | {:.4e} | {:.4e} | | | | | | | |",
+        "| paper: master switching | {:.4e} | {:.4e} | {:.4e} | | | | | | | | |",
         PAPER_SWITCHING[0], PAPER_SWITCHING[1], PAPER_SWITCHING[2]
     );
-    if let Some(q) = r.switching_over_fixed {
+    for x in &r.stopped {
+        let at = x.rate_hz.map(|h| format!(" at {h} Hz")).unwrap_or_default();
+        let _ = writeln!(s, "\n{}{at} stopped early: {}", x.controller, x.reason);
+    }
+    if !r.switching_over_fixed.is_empty() {
         let p = r.paper_switching_over_fixed;
         let _ = writeln!(
             s,
-            "\nswitching / fixed RMS: roll {:.3}, pitch {:.3}, yaw {:.3} (paper: {:.2}, {:.2}, {:.2})",
-            q[0], q[1], q[2], p[0], p[1], p[2]
+            "\nswitching / fixed RMS (paper: roll {:.2}, pitch {:.2}, yaw {:.2}):",
+            p[0], p[1], p[2]
         );
+        // The paper does not say which axis its conventional method's master was; the best
+        // fixed master is the fair comparison, so it is named.
+        let mean = |f: &FixedRatio| f.ratio.iter().sum::<f64>() / 3.0;
+        let best = r
+            .switching_over_fixed
+            .iter()
+            .max_by(|a, b| mean(a).total_cmp(&mean(b)));
+        for f in &r.switching_over_fixed {
+            let q = f.ratio;
+            let tag =
+                if best.is_some_and(|b| std::ptr::eq(b, f)) && r.switching_over_fixed.len() > 1 {
+                    " (the best fixed master)"
+                } else {
+                    ""
+                };
+            let _ = writeln!(
+                s,
+                "  {}: roll {:.3}, pitch {:.3}, yaw {:.3}{tag}",
+                f.fixed, q[0], q[1], q[2]
+            );
+        }
     }
     if !r.rates.is_empty() {
         let _ = writeln!(

@@ -33,7 +33,8 @@ pub struct RegressArgs {
     /// With --update: the scenario to record (default: the baseline's own, or the built-in one).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
-    /// With --update: comma-separated controllers (default: the baseline's, or all three).
+    /// With --update: comma-separated controllers, `fixed:all` for the six fixed masters
+    /// (default: the baseline's, or switching,fixed:all,independent,governed).
     #[arg(long)]
     pub controllers: Option<String>,
     /// With --update: a run length in seconds, stored in the baseline.
@@ -169,12 +170,9 @@ pub fn run(args: &RegressArgs) -> anyhow::Result<()> {
                 .map(|r| r.controller.clone())
                 .collect::<Vec<_>>()
                 .join(","),
-            (None, None) => "switching,fixed,independent".into(),
+            (None, None) => "switching,fixed:all,independent,governed".into(),
         };
-        let kinds = labels
-            .split(',')
-            .map(|l| Ok(ControllerKind::parse(l, 1)?))
-            .collect::<anyhow::Result<Vec<_>>>()?;
+        let kinds = ControllerKind::parse_list(&labels, 1)?;
         let runs = measure(args, &source, &toml_text, duration_s, &kinds)?;
         let baseline = Baseline {
             sp120_version: env!("CARGO_PKG_VERSION").into(),

@@ -444,11 +444,12 @@ pub fn print_summary(r: &RunReport) {
         m.roll, m.pitch, m.yaw
     );
     println!(
-        "RMS translation error {:.4e} m | max time-index lag {:.4} s | master switches {} | saturated {:.2} %",
+        "RMS translation error {:.4e} m | max time-index lag {:.4} s | master switches {} | saturated {:.2} % | max setpoint acceleration {:.2} m/s^2",
         s.rms_translation_error_m,
         s.max_time_index_lag_s,
         s.master_switches,
-        100.0 * s.saturated_fraction
+        100.0 * s.saturated_fraction,
+        s.max_setpoint_acceleration_m_s2
     );
     println!(
         "fallbacks: no root {}, still master {}, several roots {} | controller cycle median {:.0} ns, p99 {:.0} ns",
@@ -473,6 +474,16 @@ pub fn print_summary(r: &RunReport) {
         v.watchdog.stale_feedback,
         v.watchdog.missed_deadlines,
         v.watchdog.max_consecutive
+    );
+    let k = &v.peaks;
+    println!(
+        "peaks: setpoint velocity {:.3} m/s (axis {}), acceleration {:.2} m/s^2 (axis {}), following error {:.2e} m (axis {})",
+        k.setpoint_velocity_m_s.value,
+        k.setpoint_velocity_m_s.axis,
+        k.setpoint_acceleration_m_s2.value,
+        k.setpoint_acceleration_m_s2.axis,
+        k.following_error_m.value,
+        k.following_error_m.axis
     );
     if let Some(t) = &v.timing {
         println!(
