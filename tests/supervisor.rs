@@ -423,3 +423,103 @@ fn peaks_are_the_controller_s_setpoints_not_the_supervisor_s_own_ramps() {
     assert_eq!(peaks.following_error_m.value, 0.0);
     assert!(s.report().stop_cycles > 1);
 }
+
+/// Raises the stop flag (as the Ctrl-C and SIGTERM handlers do) at a given cycle.
+struct StopAt<'a> {
+    cycle: usize,
+    flag: &'a AtomicBool,
+    last_commands: Vec<[f64; AXES]>,
+}
+
+impl sp120::run::RunObserver for StopAt<'_> {
+    fn on_cycle(&mut self, f: &sp120::run::CycleFrame<'_>) -> Result<(), String> {
+        self.last_commands
+            .push(std::array::from_fn(|i| f.commands[i].position_m));
+        if f.cycle == self.cycle {
+            self.flag.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn the_stop_flag_brings_every_axis_to_rest_within_the_limits_then_parks_home() {
+    // The default sinusoid on the model plant, stopped mid-motion at 5 s.
+    let cfg = sp120::config::Config::from_overlay_texts(&[
+        (
+            "sinusoid.toml",
+            include_str!("../assets/scenarios/sinusoid.toml"),
+        ),
+        ("test", "[plant]\nkind = \"model\"\n"),
+    ])
+    .unwrap();
+    let p = Platform::shipped(&cfg.platform).unwrap();
+    let s = sp120::scenario::Scenario::build(cfg, p).unwrap();
+    let log = Rc::new(RefCell::new(Vec::new()));
+    let inner = Logged {
+        inner: IdealBackend::new(&s.platform, s.plan.period_s(), {
+            let x = s.plan.sliders_at(0);
+            std::array::from_fn(|i| x[i])
+        }),
+        log: log.clone(),
+    };
+    let mut b = s.supervised(Box::new(inner)).unwrap();
+    let mut c = s.controller(s.controller).unwrap();
+    let flag = AtomicBool::new(false);
+    let mut obs = StopAt {
+        cycle: 500,
+        flag: &flag,
+        last_commands: Vec::new(),
+    };
+    let out = sp120::run::run_closed_loop(
+        &s.platform,
+        &s.config.kinematics,
+        &s.plan,
+        &mut b,
+        c.as_mut(),
+        &mut obs,
+        &flag,
+    )
+    .unwrap();
+    assert!(out.summary.stopped_early);
+    assert_eq!(out.summary.cycles, 501);
+    let r = b.report();
+    assert!(r.trip.is_none(), "{:?}", r.trip);
+    // Moving at 5 s, so the stop takes several cycles; parking follows.
+    assert!(r.stop_cycles > 2, "stop {} cycles", r.stop_cycles);
+    assert!(r.park_cycles > 0);
+    let sent: Vec<[f64; AXES]> = log
+        .borrow()
+        .iter()
+        .map(|c| std::array::from_fn(|i| c[i].position_m))
+        .collect();
+    // Everything after the controller's last setpoint is the supervisor's: within its
+    // acceleration limit, ending at rest at home.
+    let controlled = r.soft_start_cycles as usize + obs.last_commands.len();
+    assert_eq!(
+        sent.len() as u64,
+        controlled as u64 + r.stop_cycles + r.park_cycles
+    );
+    let lim = b.limits().clone();
+    let t = s.plan.period_s();
+    for w in sent[controlled - 2..].windows(3) {
+        for i in 0..AXES {
+            let a = (w[2][i] - 2.0 * w[1][i] + w[0][i]) / (t * t);
+            assert!(a.abs() <= lim.acceleration_m_s2 * (1.0 + 1e-9), "{a} m/s^2");
+        }
+    }
+    let end = sent.last().unwrap();
+    let h = home(&s.platform);
+    for i in 0..AXES {
+        assert!(
+            (end[i] - h[i]).abs() < 1e-9,
+            "axis {} ends at {}",
+            i + 1,
+            end[i]
+        );
+        // The park ramp decelerates to rest: its last step is below a T.
+        let v = (end[i] - sent[sent.len() - 2][i]).abs() / t;
+        let a = s.config.supervisor.soft_start_acceleration_m_s2;
+        assert!(v <= a * t + 1e-12, "axis {} still moving at {v} m/s", i + 1);
+    }
+}
