@@ -57,6 +57,12 @@ pub struct BusSettings {
     pub distributed_clocks: bool,
     /// SubDevices on the bus that are not drives (couplers, I/O), which are allowed.
     pub other_subdevices: usize,
+    /// SCHED_FIFO priority (1-99) of the cycle and TX/RX threads; 0 leaves them to the normal
+    /// scheduler. Needs CAP_SYS_NICE or an rtprio limit.
+    pub realtime_priority: u8,
+    /// CPUs the cycle and TX/RX threads are pinned to (an isolated core, say); empty leaves
+    /// them to the OS.
+    pub cpus: Vec<usize>,
 }
 
 /// One drive.
@@ -145,6 +151,15 @@ impl DriveDescription {
         };
         if !(self.bus.transition_timeout_s > 0.0 && self.bus.transition_timeout_s.is_finite()) {
             return Err(bad("bus.transition_timeout_s".into(), "must be > 0".into()));
+        }
+        if self.bus.realtime_priority > 99 {
+            return Err(bad(
+                "bus.realtime_priority".into(),
+                format!(
+                    "{} is not 0 (normal scheduling) or a SCHED_FIFO priority 1-99",
+                    self.bus.realtime_priority
+                ),
+            ));
         }
         self.pdo
             .validate()
@@ -328,5 +343,14 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(m.contains("listed twice"), "{m}");
+        let text =
+            SHIPPED_DRIVES_TOML.replacen("realtime_priority = 0", "realtime_priority = 120", 1);
+        let m = DriveDescription::from_str(&text, "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            m.contains("bus.realtime_priority") && m.contains("120"),
+            "{m}"
+        );
     }
 }

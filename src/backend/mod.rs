@@ -181,6 +181,11 @@ pub struct CycleTiming {
     pub cycles: u64,
     /// Cycles that started later than one period after their scheduled time.
     pub missed_deadlines: u64,
+    /// Exchanges whose working counter was not the expected one (a SubDevice missed the frame;
+    /// its feedback counts as stale).
+    pub working_counter_errors: u64,
+    /// Whether the cycle was locked to the distributed clocks' SYNC0.
+    pub distributed_clocks: bool,
     /// Median of |actual start - scheduled start| (ns).
     pub jitter_median_ns: f64,
     /// 99th percentile of it (ns).

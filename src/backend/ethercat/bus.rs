@@ -10,11 +10,11 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use ethercrab::subdevice_group::{DcConfiguration, Op};
+use ethercrab::subdevice_group::{DcConfiguration, HasDc, NoDc, Op};
 use ethercrab::{DcSync, DefaultLock, MainDevice, SubDeviceGroup};
 use futures_lite::future::block_on;
 
-use super::{open, EthercatError, MAX_SUBDEVICES, PDI_LEN};
+use super::{open, rt, EthercatError, MAX_SUBDEVICES, PDI_LEN};
 use crate::backend::cia402_drives::ProcessBus;
 use crate::backend::drives::DriveDescription;
 use crate::backend::{CycleHealth, CycleTiming};
@@ -34,6 +34,8 @@ struct State {
     dead: Option<String>,
     cycles: u64,
     missed: u64,
+    wkc_errors: u64,
+    distributed_clocks: bool,
     jitter_ns: Vec<f32>,
 }
 
@@ -92,7 +94,8 @@ impl ProcessBus for EthercatBus {
     fn start(&mut self, d: &DriveDescription, period_s: f64) -> Result<(), String> {
         self.period_s = period_s;
         let transition = Duration::from_secs_f64(d.bus.transition_timeout_s);
-        let md = open(&self.interface, transition).map_err(|e| e.to_string())?;
+        let (priority, cpus) = (d.bus.realtime_priority, d.bus.cpus.clone());
+        let md = open(&self.interface, transition, priority, &cpus).map_err(|e| e.to_string())?;
         let shared = Arc::new(Shared {
             state: Mutex::new(State::default()),
             cv: Condvar::new(),
@@ -102,7 +105,8 @@ impl ProcessBus for EthercatBus {
         let thread = std::thread::Builder::new()
             .name("ethercat-cycle".into())
             .spawn(move || {
-                let r = block_on(bring_up(&md, &d2, period_s, &s2, &ready_tx));
+                let r = rt::apply_to_current_thread(priority, &cpus)
+                    .and_then(|()| block_on(bring_up(&md, &d2, period_s, &s2, &ready_tx)));
                 if let Err(e) = r {
                     let _ = ready_tx.send(Err(e.clone()));
                     if let Ok(mut st) = s2.state.lock() {
@@ -173,6 +177,8 @@ impl ProcessBus for EthercatBus {
         Some(CycleTiming {
             cycles: st.cycles,
             missed_deadlines: st.missed,
+            working_counter_errors: st.wkc_errors,
+            distributed_clocks: st.distributed_clocks,
             jitter_median_ns: pick(0.5),
             jitter_p99_ns: pick(0.99),
             jitter_max_ns: j.last().map_or(0.0, |v| f64::from(*v)),
@@ -181,6 +187,51 @@ impl ProcessBus for EthercatBus {
 }
 
 type Group<S, DC> = SubDeviceGroup<MAX_SUBDEVICES, PDI_LEN, DefaultLock, S, DC>;
+
+/// What one process-data exchange returned.
+struct Exchanged {
+    working_counter: u16,
+    all_op: bool,
+    /// With distributed clocks: when the next cycle should start, after this one's start, to
+    /// stay locked to SYNC0.
+    next_cycle_wait: Option<Duration>,
+}
+
+/// One process-data exchange, with or without distributed clocks.
+trait Exchange {
+    async fn exchange(
+        &self,
+        md: &MainDevice<'static>,
+    ) -> Result<Exchanged, ethercrab::error::Error>;
+}
+
+impl Exchange for Group<Op, NoDc> {
+    async fn exchange(
+        &self,
+        md: &MainDevice<'static>,
+    ) -> Result<Exchanged, ethercrab::error::Error> {
+        let r = self.tx_rx(md).await?;
+        Ok(Exchanged {
+            working_counter: r.working_counter,
+            all_op: r.all_op(),
+            next_cycle_wait: None,
+        })
+    }
+}
+
+impl Exchange for Group<Op, HasDc> {
+    async fn exchange(
+        &self,
+        md: &MainDevice<'static>,
+    ) -> Result<Exchanged, ethercrab::error::Error> {
+        let r = self.tx_rx_dc(md).await?;
+        Ok(Exchanged {
+            working_counter: r.working_counter,
+            all_op: r.all_op(),
+            next_cycle_wait: Some(r.extra.next_cycle_wait),
+        })
+    }
+}
 
 async fn bring_up(
     md: &MainDevice<'static>,
@@ -326,7 +377,10 @@ async fn cycle<DC>(
     period_s: f64,
     shared: &Shared,
     ready: &std::sync::mpsc::Sender<Result<(), String>>,
-) -> Result<(), String> {
+) -> Result<(), String>
+where
+    Group<Op, DC>: Exchange,
+{
     let period = Duration::from_secs_f64(period_s);
     let (rx_len, tx_len) = (d.pdo.rx_len(), d.pdo.tx_len());
     for i in 0..AXES {
@@ -346,24 +400,34 @@ async fn cycle<DC>(
             ));
         }
     }
+    // The LRW's working counter when every SubDevice took part: +2 for each that writes
+    // outputs, +1 for each that reads inputs. Anything else means a SubDevice missed the frame
+    // (lost, or out of OP), so its inputs are stale.
+    let expected_wkc: u16 = group
+        .iter(md)
+        .map(|sd| {
+            let io = sd.io_raw();
+            2 * u16::from(!io.outputs().is_empty()) + u16::from(!io.inputs().is_empty())
+        })
+        .sum();
     // SAFE-OP -> OP completes while process data flows.
     let deadline = Instant::now() + Duration::from_secs_f64(d.bus.transition_timeout_s);
     loop {
         let t = Instant::now();
         let r = group
-            .tx_rx(md)
+            .exchange(md)
             .await
             .map_err(|e| format!("SAFE-OP -> OP: {e}"))?;
-        if r.all_op() {
+        if r.all_op {
             break;
         }
         if t > deadline {
             return Err(format!(
-                "SAFE-OP -> OP: not all SubDevices in OP after {} s: {:?}",
-                d.bus.transition_timeout_s, r.subdevice_states
+                "SAFE-OP -> OP: not all SubDevices in OP after {} s",
+                d.bus.transition_timeout_s
             ));
         }
-        sleep_until(t + period);
+        sleep_until(t + r.next_cycle_wait.unwrap_or(period));
     }
     {
         let mut st = shared.state.lock().map_err(|_| "poisoned".to_string())?;
@@ -371,13 +435,17 @@ async fn cycle<DC>(
         st.inputs = std::array::from_fn(|_| vec![0; tx_len]);
     }
     let _ = ready.send(Ok(()));
+    // Without distributed clocks the schedule is t0 + k T on the host clock; with them each
+    // cycle starts where the last exchange said, which keeps the frames at the SYNC0 shift.
     let t0 = Instant::now();
     let mut k: u32 = 0;
+    let mut next_dc: Option<Instant> = None;
     loop {
         k += 1;
-        let scheduled = t0 + period * k;
+        let scheduled = next_dc.unwrap_or(t0 + period * k);
         sleep_until(scheduled);
-        let late_ns = Instant::now().duration_since(scheduled).as_nanos() as f64;
+        let started = Instant::now();
+        let late_ns = started.duration_since(scheduled).as_nanos() as f64;
         let late = late_ns > period.as_nanos() as f64;
         if late {
             // Re-anchor on the schedule instead of bursting to catch up.
@@ -395,10 +463,18 @@ async fn cycle<DC>(
                 sd.outputs_raw_mut().copy_from_slice(&st.outputs[i]);
             }
         }
-        let r = group.tx_rx(md).await;
+        let r = group.exchange(md).await;
+        let wkc_ok = r.as_ref().is_ok_and(|x| x.working_counter == expected_wkc);
+        next_dc = r
+            .as_ref()
+            .ok()
+            .and_then(|x| x.next_cycle_wait)
+            .map(|w| started + w);
         let mut st = shared.state.lock().map_err(|_| "poisoned".to_string())?;
-        st.stale = r.is_err();
-        if r.is_ok() {
+        st.distributed_clocks = next_dc.is_some() || st.distributed_clocks;
+        st.stale = !wkc_ok;
+        st.wkc_errors += u64::from(r.is_ok() && !wkc_ok);
+        if wkc_ok {
             for i in 0..AXES {
                 let sd = group
                     .subdevice(md, d.axis(i).bus_position)

@@ -12,6 +12,7 @@
 //! Opening the interface needs raw-socket rights (root or `CAP_NET_RAW`).
 
 mod bus;
+mod rt;
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -99,9 +100,15 @@ fn timeouts(transition: Duration) -> Timeouts {
     }
 }
 
-/// Opens `interface` and starts the frame TX/RX thread; the master it returns lives for the
-/// process (its frame storage is leaked, a few tens of kB per bring-up).
-fn open(interface: &str, transition: Duration) -> Result<Arc<MainDevice<'static>>, EthercatError> {
+/// Opens `interface` and starts the frame TX/RX thread, at real-time priority `priority` on
+/// `cpus` (see [`rt`]); the master it returns lives for the process (its frame storage is
+/// leaked, a few tens of kB per bring-up).
+fn open(
+    interface: &str,
+    transition: Duration,
+    priority: u8,
+    cpus: &[usize],
+) -> Result<Arc<MainDevice<'static>>, EthercatError> {
     let storage: &'static PduStorage<MAX_FRAMES, MAX_PDU_DATA> =
         Box::leak(Box::new(PduStorage::new()));
     let (tx, rx, pdu_loop) = storage.try_split().map_err(|()| EthercatError::Bus {
@@ -112,17 +119,39 @@ fn open(interface: &str, transition: Duration) -> Result<Arc<MainDevice<'static>
         interface: interface.into(),
         reason: e.to_string(),
     })?;
+    let (sched_tx, sched_rx) = std::sync::mpsc::channel();
+    let cpus = cpus.to_vec();
     std::thread::Builder::new()
         .name(format!("ethercat-txrx-{interface}"))
         .spawn(move || {
-            // Ends when the master is dropped or the socket fails; either way the cycle loop
-            // sees timeouts and the watchdog stops the run.
-            let _ = futures_lite::future::block_on(task);
+            let r = rt::apply_to_current_thread(priority, &cpus);
+            let ok = r.is_ok();
+            let _ = sched_tx.send(r);
+            if ok {
+                // Ends when the master is dropped or the socket fails; either way the cycle
+                // loop sees timeouts and the watchdog stops the run.
+                let _ = futures_lite::future::block_on(task);
+            }
         })
         .map_err(|e| EthercatError::Bus {
             interface: interface.into(),
             reason: format!("cannot start the TX/RX thread: {e}"),
         })?;
+    match sched_rx.recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(reason)) => {
+            return Err(EthercatError::Bus {
+                interface: interface.into(),
+                reason,
+            })
+        }
+        Err(_) => {
+            return Err(EthercatError::Bus {
+                interface: interface.into(),
+                reason: "the TX/RX thread ended before it started".into(),
+            })
+        }
+    }
     Ok(Arc::new(MainDevice::new(
         pdu_loop,
         timeouts(transition),
@@ -137,7 +166,7 @@ fn open(interface: &str, transition: Duration) -> Result<Arc<MainDevice<'static>
 /// Scans the bus on `interface`: every SubDevice in PRE-OP with its identity and state. Fails
 /// within about `timeout` with [`EthercatError::NoDevices`] when nothing answers.
 pub fn scan(interface: &str, timeout: Duration) -> Result<Vec<SubDeviceInfo>, EthercatError> {
-    let md = open(interface, timeout)?;
+    let md = open(interface, timeout, 0, &[])?;
     let iface = interface.to_string();
     let (send, recv) = std::sync::mpsc::channel();
     std::thread::Builder::new()
