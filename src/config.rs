@@ -71,6 +71,8 @@ pub struct PlatformSettings {
     pub gravity_base_m_s2: [f64; 3],
     /// Smallest allowed distance between the two sliders of one guideway (m).
     pub min_slider_gap_m: f64,
+    /// The length of each link next to each of its joints that interference checks leave out (m).
+    pub link_joint_margin_m: f64,
 }
 
 /// Numerical settings of the kinematics.
@@ -177,6 +179,7 @@ impl Config {
             return Err(invalid("platform.gravity_base_m_s2", "must be finite"));
         }
         positive("platform.min_slider_gap_m", p.min_slider_gap_m, true)?;
+        positive("platform.link_joint_margin_m", p.link_joint_margin_m, true)?;
         let k = &self.kinematics;
         positive("kinematics.fk_tolerance_m", k.fk_tolerance_m, false)?;
         positive(

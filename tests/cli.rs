@@ -1,5 +1,7 @@
 //! The `sp120` binary: JSON output, and a clear message plus a non-zero exit on bad input.
 
+mod common;
+
 use std::process::Command;
 
 fn sp120(args: &[&str]) -> std::process::Output {
@@ -189,4 +191,37 @@ fn compare_fails_naming_the_trip_when_every_controller_stops() {
     assert!(stderr.contains("every controller stopped"), "{stderr}");
     assert!(stderr.contains("FollowingError"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn kin_refuses_a_pose_where_links_cross() {
+    // Found with tests/interference.rs's random poses: reachable by the inverse kinematics,
+    // with two links through each other.
+    let (_, p) = common::shipped();
+    let mut rng = common::Rng::new(5);
+    let mut rng_pose = None;
+    for _ in 0..20000 {
+        let pose = [
+            rng.sym(0.3),
+            rng.sym(0.3),
+            1.3 + rng.sym(0.15),
+            rng.sym(0.3),
+            rng.sym(0.3),
+            rng.sym(0.4),
+        ];
+        let Ok(ik) = sp120::kinematics::inverse(&p, &sp120::kinematics::Pose::from_array(pose))
+        else {
+            continue;
+        };
+        if sp120::kinematics::interference::link_clearance(&p, &ik).distance_m < -0.01 {
+            rng_pose = Some(pose);
+            break;
+        }
+    }
+    let pose = rng_pose.expect("a crossing pose");
+    let arg = pose.map(|v| format!("{v}")).join(",");
+    let out = sp120(&["kin", "--pose", &arg]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("pass through each other"), "{stderr}");
 }

@@ -9,6 +9,7 @@
 
 mod euler;
 mod forward;
+pub mod interference;
 mod inverse;
 mod jacobian;
 

@@ -3,8 +3,10 @@
 //!
 //! The record is processed as a shake-table operator would ([`super::ground`]), and the
 //! amplitude scale is the largest that keeps every planned pose reachable with every slider at
-//! least `stroke_margin_m` inside its limit switches and every slider pair `gap_margin_m` beyond
-//! its minimum gap, checked with the full inverse kinematics.
+//! least `stroke_margin_m` inside its limit switches, every slider pair `gap_margin_m` beyond
+//! its minimum gap and every pair of links `min_link_clearance_m` apart, checked with the full
+//! inverse kinematics (the bisection assumes that scaling a fitting motion down keeps it
+//! fitting, which holds for the strokes and gaps and, near home, for the link clearance).
 
 use std::path::PathBuf;
 
@@ -16,6 +18,7 @@ use super::ground::{
     GroundTrajectory, ProcessingReport, ScalingLaw,
 };
 use super::{MotionError, MotionSource};
+use crate::kinematics::interference::link_clearance;
 use crate::kinematics::{inverse, Pose};
 use crate::loads::CockpitMotion;
 use crate::platform::Platform;
@@ -50,6 +53,9 @@ pub struct GroundMotionSettings {
     pub stroke_margin_m: f64,
     /// Every slider pair stays at least this far beyond its minimum gap (m).
     pub gap_margin_m: f64,
+    /// Every pair of links keeps at least this clearance (m), by
+    /// [`crate::kinematics::interference`].
+    pub min_link_clearance_m: f64,
 }
 
 impl GroundMotionSettings {
@@ -148,7 +154,8 @@ fn fits_workspace(
         let gaps_ok = platform.gap_pairs.iter().all(|&(a, b)| {
             ik.sliders_m[b] - ik.sliders_m[a] >= platform.min_slider_gap_m + s.gap_margin_m
         });
-        strokes_ok && gaps_ok
+        // The clearance costs ten times the inverse kinematics: only for poses that pass.
+        strokes_ok && gaps_ok && link_clearance(platform, &ik).distance_m >= s.min_link_clearance_m
     })
 }
 

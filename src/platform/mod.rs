@@ -76,6 +76,8 @@ pub struct Link {
     pub com_fraction: f64,
     /// Moment of inertia about an axis through the mass centre perpendicular to the link (kg m^2).
     pub inertia_transverse_kg_m2: f64,
+    /// Radius of the link's collision cylinder (m); 0 when the URDF gives none.
+    pub radius_m: f64,
 }
 
 /// The cockpit (upper platform with its occupant).
@@ -109,6 +111,9 @@ pub struct Platform {
     /// Pairs of slider indices `(lower, upper)` on one guideway, `lower` at smaller y_k, whose
     /// gap `p_upper - p_lower` must stay at least [`Platform::min_slider_gap_m`].
     pub gap_pairs: Vec<(usize, usize)>,
+    /// The length of each link next to each of its joints that interference checks leave out
+    /// (m): the joint hardware, where links meet by design.
+    pub link_joint_margin_m: f64,
     /// The URDF text the platform was loaded from, for plants that build their own model of it
     /// (the rapier plant).
     pub urdf_text: std::sync::Arc<str>,

@@ -154,6 +154,7 @@ pub(super) fn build(
         gravity_base: Vector3::from(settings.gravity_base_m_s2),
         min_slider_gap_m: settings.min_slider_gap_m,
         gap_pairs,
+        link_joint_margin_m: settings.link_joint_margin_m,
         urdf_text: text.into(),
     })
 }
@@ -305,12 +306,22 @@ fn build_link(
         ));
     }
     let inertia = inertia_in_link(inertial);
+    let radius_m = link
+        .collision
+        .iter()
+        .filter_map(|c| match c.geometry {
+            urdf_rs::Geometry::Cylinder { radius, .. }
+            | urdf_rs::Geometry::Capsule { radius, .. } => Some(radius),
+            _ => None,
+        })
+        .fold(0.0, f64::max);
     Ok(Link {
         name: name.to_string(),
         length_m,
         mass_kg: inertial.mass.value,
         com_fraction: com.x / length_m,
         inertia_transverse_kg_m2: 0.5 * (inertia[(1, 1)] + inertia[(2, 2)]),
+        radius_m,
     })
 }
 

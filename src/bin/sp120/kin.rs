@@ -50,6 +50,9 @@ struct KinReport {
     jacobian_inv: [[f64; 6]; 6],
     condition_number: f64,
     loads_n: [f64; 6],
+    /// The smallest link-to-link clearance (m) and its links (1-based).
+    min_link_clearance_m: f64,
+    closest_links: [usize; 2],
 }
 
 #[derive(Serialize)]
@@ -89,6 +92,15 @@ pub fn run_kin(args: &KinArgs) -> anyhow::Result<()> {
         alpha_base: Vector3::new(acc[3], acc[4], acc[5]),
     };
     let loads = cockpit_joint_loads(&platform, &j, &motion);
+    let clearance = sp120::kinematics::interference::link_clearance(&platform, &ik);
+    anyhow::ensure!(
+        clearance.distance_m >= 0.0,
+        "the pose is not physically reachable: links {} and {} pass through each other \
+         (clearance {:.4} m; the inverse kinematics solves each link on its own)",
+        clearance.links.0 + 1,
+        clearance.links.1 + 1,
+        clearance.distance_m
+    );
     let mut jacobian_inv = [[0.0; 6]; 6];
     for (r, row) in jacobian_inv.iter_mut().enumerate() {
         for (c, v) in row.iter_mut().enumerate() {
@@ -101,6 +113,8 @@ pub fn run_kin(args: &KinArgs) -> anyhow::Result<()> {
         jacobian_inv,
         condition_number,
         loads_n: arr(&loads),
+        min_link_clearance_m: clearance.distance_m,
+        closest_links: [clearance.links.0 + 1, clearance.links.1 + 1],
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -108,6 +122,10 @@ pub fn run_kin(args: &KinArgs) -> anyhow::Result<()> {
     }
     println!("pose X,Y,Z (m) / roll,pitch,yaw (rad): {:?}", report.pose);
     println!("cond(J^-1) (2-norm): {condition_number:.4}");
+    println!(
+        "smallest link clearance: {:.4} m, links {} and {}",
+        report.min_link_clearance_m, report.closest_links[0], report.closest_links[1]
+    );
     println!();
     println!(
         "{:>6} {:>12} {:>12} | J^-1 row: {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",

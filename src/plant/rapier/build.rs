@@ -357,7 +357,7 @@ impl Mechanism {
             }
         }
 
-        let margin = settings.clearance_joint_margin_m as f32;
+        let margin = platform.link_joint_margin_m as f32;
         let link_shapes: [Vec<BodyShape>; AXES] = std::array::from_fn(|i| {
             shapes[link_idx[i]]
                 .iter()

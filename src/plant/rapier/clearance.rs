@@ -3,7 +3,7 @@
 //!
 //! Links meet each other and the cockpit at their ball joints by design (links 1 and 2 share one
 //! ball), so each link's cylinder is shortened at both ends by
-//! `plant.rapier.clearance_joint_margin_m` before it is measured; the rest of the link is what
+//! `platform.link_joint_margin_m` before it is measured; the rest of the link is what
 //! can hit another link or the cockpit's underside.
 
 use rapier3d::parry::query;

@@ -42,9 +42,6 @@ pub struct RapierPlantSettings {
     pub max_closure_error_m: f64,
     /// A link-to-link or link-to-cockpit clearance below this is a fault (m).
     pub min_clearance_m: f64,
-    /// The length of each link next to each of its joints that the clearance check leaves out
-    /// (m): the joint hardware, where links meet by design.
-    pub clearance_joint_margin_m: f64,
 }
 
 impl RapierPlantSettings {
@@ -72,11 +69,6 @@ impl RapierPlantSettings {
             self.max_closure_error_m,
             false,
         )?;
-        positive("plant.rapier.min_clearance_m", self.min_clearance_m, true)?;
-        positive(
-            "plant.rapier.clearance_joint_margin_m",
-            self.clearance_joint_margin_m,
-            true,
-        )
+        positive("plant.rapier.min_clearance_m", self.min_clearance_m, true)
     }
 }
