@@ -132,6 +132,9 @@ pub struct FallbackCounts {
     pub chosen_of_many: usize,
     /// No root with the right slope sign.
     pub no_root: usize,
+    /// ... of which the master was ahead of the plan at the window's end (see
+    /// [`SolveOutcome::NoRoot`]): benign, unlike a master past a reversal.
+    pub no_root_master_ahead: usize,
     /// The master was nearly still.
     pub flat: usize,
 }
@@ -372,7 +375,10 @@ impl Accumulator {
         }
         match report.outcome {
             Some(SolveOutcome::Chosen { .. }) => self.fallbacks.chosen_of_many += 1,
-            Some(SolveOutcome::NoRoot { .. }) => self.fallbacks.no_root += 1,
+            Some(SolveOutcome::NoRoot { master_ahead, .. }) => {
+                self.fallbacks.no_root += 1;
+                self.fallbacks.no_root_master_ahead += usize::from(master_ahead);
+            }
             Some(SolveOutcome::Flat { .. }) => self.fallbacks.flat += 1,
             _ => {}
         }

@@ -429,6 +429,7 @@ fn each_fallback_is_produced_and_handled() {
         nominal.outcome,
         SolveOutcome::NoRoot {
             wrong_sign_roots: 0,
+            master_ahead: false,
             applied: FallbackPolicy::Nominal
         }
     );
@@ -446,6 +447,7 @@ fn each_fallback_is_produced_and_handled() {
         r.outcome,
         SolveOutcome::NoRoot {
             wrong_sign_roots: 1,
+            master_ahead: false,
             applied: FallbackPolicy::Nominal
         }
     );

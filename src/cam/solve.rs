@@ -150,6 +150,10 @@ pub enum SolveOutcome {
     NoRoot {
         /// Roots found with the wrong slope sign (or tangencies).
         wrong_sign_roots: usize,
+        /// The master is ahead of the plan: the profile still runs the master's way at `t_hi`
+        /// but has not reached `x_hat` there. With the index on wall-clock time this is the
+        /// common, benign case of a master a little ahead of its setpoint, not a stall.
+        master_ahead: bool,
         /// The policy that produced `t_s` (Closest may degrade to Nominal).
         applied: FallbackPolicy,
     },
@@ -231,9 +235,12 @@ pub fn solve_time_index<P: CamProfile + ?Sized>(
         },
         (None, _) => {
             let (t_s, applied) = fallback(profile, q, options.no_root_fallback, want);
+            let master_ahead = sign(profile.slope(q.t_hi_s)) == want
+                && want * (q.x_hat_m - profile.eval(q.t_hi_s)) > 0.0;
             TimeIndex {
                 t_s,
                 outcome: SolveOutcome::NoRoot {
+                    master_ahead,
                     wrong_sign_roots: wrong,
                     applied,
                 },
@@ -338,6 +345,35 @@ mod tests {
     }
 
     #[test]
+    fn a_master_beyond_a_still_rising_plan_is_ahead() {
+        let y: Vec<f64> = (0..9).map(|k| 0.01 * k as f64).collect();
+        let p = PolynomialProfile::new(0.0, T, &y).unwrap();
+        // f(5T) = 0.05 m; the master predicts 0.0501 m, still rising.
+        let r = p
+            .time_index(
+                &q(0.0501, 1.0, 4.0 * T, 5.0 * T),
+                &opts(FallbackPolicy::Nominal),
+            )
+            .unwrap();
+        assert_eq!(
+            r.outcome,
+            SolveOutcome::NoRoot {
+                wrong_sign_roots: 0,
+                master_ahead: true,
+                applied: FallbackPolicy::Nominal
+            }
+        );
+        // Just short of it: the root is inside the window.
+        let r = p
+            .time_index(
+                &q(0.0499, 1.0, 4.0 * T, 5.0 * T),
+                &opts(FallbackPolicy::Nominal),
+            )
+            .unwrap();
+        assert_eq!(r.outcome, SolveOutcome::Unique);
+    }
+
+    #[test]
     fn no_root_policies() {
         // Peak 0.1 m at s = 4; x above it with v > 0: no right-sign root.
         let y: Vec<f64> = (0..9)
@@ -348,10 +384,12 @@ mod tests {
         let r = p
             .time_index(&query, &opts(FallbackPolicy::Nominal))
             .unwrap();
+        // Past the peak: not "ahead", the plan has turned back.
         assert_eq!(
             r.outcome,
             SolveOutcome::NoRoot {
                 wrong_sign_roots: 0,
+                master_ahead: false,
                 applied: FallbackPolicy::Nominal
             }
         );

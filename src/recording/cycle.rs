@@ -165,29 +165,42 @@ impl Recorder {
     fn log_styles(&self) -> Result<(), RecordingError> {
         let axes =
             |prefix: &str| -> Vec<String> { (1..=AXES).map(|i| format!("{prefix}{i}")).collect() };
-        let six = |names: Vec<String>, width: f32| {
+        // Measured and actual lines in each axis's colour; planned, setpoint and predicted ones
+        // in a paler version of it, so the two can be told apart in one plot.
+        let six = |names: Vec<String>, width: f32, pale: bool| {
+            let colors = AXIS_COLORS.map(|c| {
+                if pale {
+                    c.map(|v| ((u16::from(v) + 255) / 2) as u8)
+                } else {
+                    c
+                }
+            });
             rerun::SeriesLines::new()
                 .with_names(names)
-                .with_colors(AXIS_COLORS)
+                .with_colors(colors)
                 .with_widths([width; AXES])
         };
         self.rec
-            .log_static(path::SLIDER_POSITION_ACTUAL, &six(axes("p"), 2.0))?;
-        self.rec
-            .log_static(path::SLIDER_POSITION_PLANNED, &six(axes("p planned "), 1.0))?;
+            .log_static(path::SLIDER_POSITION_ACTUAL, &six(axes("p"), 2.0, false))?;
+        self.rec.log_static(
+            path::SLIDER_POSITION_PLANNED,
+            &six(axes("p planned "), 1.0, true),
+        )?;
         self.rec.log_static(
             path::SLIDER_POSITION_SETPOINT,
-            &six(axes("p setpoint "), 1.0),
+            &six(axes("p setpoint "), 1.0, true),
         )?;
         self.rec
-            .log_static(path::LOADS_PREDICTED, &six(axes("predicted "), 1.0))?;
+            .log_static(path::LOADS_PREDICTED, &six(axes("predicted "), 1.0, true))?;
         self.rec
-            .log_static(path::LOADS_MEASURED, &six(axes("measured "), 2.0))?;
+            .log_static(path::LOADS_MEASURED, &six(axes("measured "), 2.0, false))?;
+        // The limits in black, a colour no axis has.
         self.rec.log_static(
             path::LOADS_LIMIT,
             &rerun::SeriesLines::new()
                 .with_names(["+F_max", "-F_max"])
-                .with_colors([[200, 0, 0], [200, 0, 0]]),
+                .with_colors([[0, 0, 0], [0, 0, 0]])
+                .with_widths([1.5, 1.5]),
         )?;
         self.rec.log_static(
             path::MASTER,
@@ -202,10 +215,14 @@ impl Recorder {
                 .with_names(["roll", "pitch", "yaw"])
                 .with_colors([[230, 40, 40], [40, 200, 40], [40, 80, 230]]),
         )?;
-        self.rec
-            .log_static(path::SATURATION_FORCE, &six(axes("force sat. "), 1.0))?;
-        self.rec
-            .log_static(path::SATURATION_COMMAND, &six(axes("command sat. "), 1.0))?;
+        self.rec.log_static(
+            path::SATURATION_FORCE,
+            &six(axes("force sat. "), 1.0, false),
+        )?;
+        self.rec.log_static(
+            path::SATURATION_COMMAND,
+            &six(axes("command sat. "), 1.0, true),
+        )?;
         Ok(())
     }
 
@@ -332,13 +349,23 @@ impl Recorder {
         let fallback = match f.report.outcome {
             Some(SolveOutcome::NoRoot {
                 wrong_sign_roots,
+                master_ahead,
                 applied,
-            }) => Some((
-                rerun::TextLogLevel::WARN,
-                format!("no root with the right slope sign ({wrong_sign_roots} of the wrong sign); applied {applied:?}"),
-            )),
+                // Only a master past a reversal is worth a warning; the other two are the designed
+                // behaviour on most cycles of a run and would bury it.
+            }) => Some(if master_ahead {
+                (
+                    rerun::TextLogLevel::DEBUG,
+                    format!("no root: the master is ahead of the plan; applied {applied:?}"),
+                )
+            } else {
+                (
+                    rerun::TextLogLevel::WARN,
+                    format!("no root with the right slope sign ({wrong_sign_roots} of the wrong sign); applied {applied:?}"),
+                )
+            }),
             Some(SolveOutcome::Flat { applied }) => Some((
-                rerun::TextLogLevel::WARN,
+                rerun::TextLogLevel::DEBUG,
                 format!("the master was nearly still; applied {applied:?}"),
             )),
             Some(SolveOutcome::Chosen { candidates }) => Some((

@@ -226,18 +226,18 @@ fn table3(r: &CompareReport) -> String {
         first.cam.content_hz,
         first.cam.threshold_hz
     );
-    let _ = writeln!(s, "| controller | RMS roll (rad) | RMS pitch (rad) | RMS yaw (rad) | max roll | max pitch | max yaw | max lag (s) | saturated | max setpoint accel (m/s^2) | switches | fallbacks (no root / still) |");
+    let _ = writeln!(s, "| controller | RMS roll (rad) | RMS pitch (rad) | RMS yaw (rad) | max roll | max pitch | max yaw | max lag (s) | saturated | max setpoint accel (m/s^2) | switches | fallbacks: no root (master ahead) / still |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for run in &r.runs {
         let m = &run.summary;
         let (a, x) = (m.rms_attitude_error_rad, m.max_attitude_error_rad);
         let _ = writeln!(
             s,
-            "| {} | {:.4e} | {:.4e} | {:.4e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} % | {:.1} | {} | {} / {} |",
+            "| {} | {:.4e} | {:.4e} | {:.4e} | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.2} % | {:.1} | {} | {} ({}) / {} |",
             m.controller, a.roll, a.pitch, a.yaw, x.roll, x.pitch, x.yaw,
             m.max_time_index_lag_s, 100.0 * m.saturated_fraction,
             m.max_setpoint_acceleration_m_s2, m.master_switches,
-            m.fallbacks.no_root, m.fallbacks.flat
+            m.fallbacks.no_root, m.fallbacks.no_root_master_ahead, m.fallbacks.flat
         );
     }
     let _ = writeln!(

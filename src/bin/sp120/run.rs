@@ -452,8 +452,9 @@ pub fn print_summary(r: &RunReport) {
         s.max_setpoint_acceleration_m_s2
     );
     println!(
-        "fallbacks: no root {}, still master {}, several roots {} | controller cycle median {:.0} ns, p99 {:.0} ns",
+        "fallbacks: no root {} ({} with the master ahead of the plan), still master {}, several roots {} | controller cycle median {:.0} ns, p99 {:.0} ns",
         s.fallbacks.no_root,
+        s.fallbacks.no_root_master_ahead,
         s.fallbacks.flat,
         s.fallbacks.chosen_of_many,
         s.controller_cycle_ns.median,
