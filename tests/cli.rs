@@ -201,16 +201,8 @@ fn kin_refuses_a_pose_where_links_cross() {
     let mut rng = common::Rng::new(5);
     let mut rng_pose = None;
     for _ in 0..20000 {
-        let pose = [
-            rng.sym(0.3),
-            rng.sym(0.3),
-            1.3 + rng.sym(0.15),
-            rng.sym(0.3),
-            rng.sym(0.3),
-            rng.sym(0.4),
-        ];
-        let Ok(ik) = sp120::kinematics::inverse(&p, &sp120::kinematics::Pose::from_array(pose))
-        else {
+        let pose = rng.pose_near(&p.cockpit.home, [0.3, 0.3, 0.15, 0.3, 0.3, 0.4]);
+        let Ok(ik) = sp120::kinematics::inverse(&p, &pose) else {
             continue;
         };
         if sp120::kinematics::interference::link_clearance(&p, &ik).distance_m < -0.01 {
@@ -219,7 +211,7 @@ fn kin_refuses_a_pose_where_links_cross() {
         }
     }
     let pose = rng_pose.expect("a crossing pose");
-    let arg = pose.map(|v| format!("{v}")).join(",");
+    let arg = pose.to_array().map(|v| format!("{v}")).join(",");
     let out = sp120(&["kin", "--pose", &arg]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());

@@ -6,7 +6,7 @@ mod common;
 use common::{shipped, Rng};
 use nalgebra::Point3;
 use sp120::kinematics::interference::{link_clearance, link_segments, segment_distance};
-use sp120::kinematics::{inverse, Pose};
+use sp120::kinematics::inverse;
 
 /// The distance from `x` to segment `c d`: the projection clamped to the segment.
 fn point_segment(x: Point3<f64>, c: Point3<f64>, d: Point3<f64>) -> f64 {
@@ -49,18 +49,10 @@ fn segment_distances_match_a_direct_search() {
 #[test]
 fn poses_the_planner_refuses_are_poses_where_links_cross() {
     let (_, p) = shipped();
-    let h = p.cockpit.home.to_array();
     let mut rng = Rng::new(5);
     let (mut crossing, mut clear) = (0, 0);
     for _ in 0..3000 {
-        let pose = Pose::from_array([
-            h[0] + rng.sym(0.3),
-            h[1] + rng.sym(0.3),
-            h[2] + rng.sym(0.15),
-            rng.sym(0.3),
-            rng.sym(0.3),
-            rng.sym(0.4),
-        ]);
+        let pose = rng.pose_near(&p.cockpit.home, [0.3, 0.3, 0.15, 0.3, 0.3, 0.4]);
         let Ok(ik) = inverse(&p, &pose) else { continue };
         let c = link_clearance(&p, &ik);
         let seg = link_segments(&p, &ik);

@@ -11,14 +11,7 @@ use sp120::platform::Platform;
 
 /// A random pose around home; not necessarily reachable.
 fn random_pose(rng: &mut Rng, home: &Pose) -> Pose {
-    let mut x = home.to_array();
-    x[0] += rng.sym(0.15);
-    x[1] += rng.sym(0.15);
-    x[2] += rng.sym(0.10);
-    x[3] += rng.sym(0.15);
-    x[4] += rng.sym(0.15);
-    x[5] += rng.sym(0.20);
-    Pose::from_array(x)
+    rng.pose_near(home, [0.15, 0.15, 0.10, 0.15, 0.15, 0.20])
 }
 
 /// `n` random poses that pass the inverse kinematics with all limits.

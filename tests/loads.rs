@@ -9,8 +9,7 @@ mod common;
 
 use common::{shipped, Rng};
 use nalgebra::{Matrix3, Vector3, Vector6};
-use sp120::kinematics::{inverse, slider_rates_and_accels, InverseJacobian, Pose};
-use sp120::loads::{cockpit_joint_loads, link_loads, slider_inertia_loads};
+use sp120::kinematics::{inverse, Pose};
 use sp120::motion::sinusoid::euler_motion;
 use sp120::platform::Platform;
 
@@ -123,22 +122,13 @@ fn energy(p: &Platform, wave: &Wave, t: f64, h: f64) -> f64 {
 /// The actuators' power with the predicted loads at `t` (W).
 fn power(p: &Platform, wave: &Wave, t: f64, with_links: bool) -> f64 {
     let [x, xd, xdd] = wave.at(t);
-    let motion = euler_motion(&x, &xd, &xdd);
-    let ik = inverse(p, &motion.pose).unwrap();
-    let j = InverseJacobian::new(p, &ik).unwrap().invert(1e6).unwrap();
-    let (rates, accels) = slider_rates_and_accels(
-        p,
-        &ik,
-        &motion.velocity_base,
-        &motion.omega_base,
-        &motion.accel_base,
-        &motion.alpha_base,
-    );
-    let mut tau = cockpit_joint_loads(p, &j, &motion) + slider_inertia_loads(p, &accels);
-    if with_links {
-        tau += link_loads(p, &ik, &j, &motion, &accels);
-    }
-    tau.dot(&rates)
+    let l = common::loads(p, &euler_motion(&x, &xd, &xdd));
+    let tau = if with_links {
+        l.total()
+    } else {
+        l.cockpit_and_sliders
+    };
+    tau.dot(&l.rates)
 }
 
 #[test]

@@ -9,8 +9,8 @@ use std::sync::atomic::AtomicBool;
 use common::{shipped, Rng};
 use sp120::backend::{AxisCommand, AxisStates, ServoBackend};
 use sp120::config::Config;
-use sp120::kinematics::{inverse, slider_rates_and_accels, InverseJacobian, Pose, SliderVector};
-use sp120::loads::{cockpit_joint_loads, link_loads, slider_inertia_loads, CockpitMotion};
+use sp120::kinematics::{inverse, InverseJacobian, Pose, SliderVector};
+use sp120::loads::{link_loads, CockpitMotion};
 use sp120::plant::RapierPlant;
 use sp120::platform::Platform;
 use sp120::run::{run_closed_loop, CycleFrame, NoObserver, RunObserver, RunSummary};
@@ -18,19 +18,7 @@ use sp120::scenario::Scenario;
 
 /// tau = J^T F for the cockpit plus the sliders' and the links' terms, for a cockpit motion.
 fn predicted_loads(p: &Platform, motion: &CockpitMotion) -> SliderVector {
-    let ik = inverse(p, &motion.pose).unwrap();
-    let j = InverseJacobian::new(p, &ik).unwrap().invert(1e6).unwrap();
-    let (_, accels) = slider_rates_and_accels(
-        p,
-        &ik,
-        &motion.velocity_base,
-        &motion.omega_base,
-        &motion.accel_base,
-        &motion.alpha_base,
-    );
-    cockpit_joint_loads(p, &j, motion)
-        + slider_inertia_loads(p, &accels)
-        + link_loads(p, &ik, &j, motion, &accels)
+    common::loads(p, motion).total()
 }
 
 fn scenario(overlay: &str) -> Scenario {
@@ -142,15 +130,7 @@ fn quasi_static_loads_match_virtual_work_at_20_poses(name: &str) {
     let mut rng = Rng::new(42);
     let mut tested = 0;
     while tested < 20 {
-        let h = p.cockpit.home.to_array();
-        let pose = Pose::from_array([
-            h[0] + rng.sym(0.12),
-            h[1] + rng.sym(0.12),
-            h[2] + rng.sym(0.08),
-            rng.sym(0.12),
-            rng.sym(0.12),
-            rng.sym(0.15),
-        ]);
+        let pose = rng.pose_near(&p.cockpit.home, [0.12, 0.12, 0.08, 0.12, 0.12, 0.15]);
         if inverse(&p, &pose).is_err() {
             continue;
         }

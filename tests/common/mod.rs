@@ -27,6 +27,56 @@ impl Rng {
     pub fn sym(&mut self, a: f64) -> f64 {
         a * (2.0 * self.unit() - 1.0)
     }
+
+    /// A pose within `amplitude` (X, Y, Z in m, then roll, pitch, yaw in rad) of `centre`,
+    /// uniform in each coordinate; not necessarily reachable.
+    pub fn pose_near(
+        &mut self,
+        centre: &sp120::kinematics::Pose,
+        amplitude: [f64; 6],
+    ) -> sp120::kinematics::Pose {
+        let c = centre.to_array();
+        sp120::kinematics::Pose::from_array(std::array::from_fn(|i| c[i] + self.sym(amplitude[i])))
+    }
+}
+
+/// The predicted loads of a cockpit motion, by parts: `J^T F` for the cockpit plus the sliders'
+/// own inertia, and the links' weight and inertia by virtual work; with the slider rates.
+pub struct Loads {
+    /// Cockpit and sliders (N).
+    pub cockpit_and_sliders: sp120::kinematics::SliderVector,
+    /// The links' term (N).
+    pub links: sp120::kinematics::SliderVector,
+    /// The slider rates of the motion (m/s).
+    pub rates: sp120::kinematics::SliderVector,
+}
+
+impl Loads {
+    /// All of it (N).
+    pub fn total(&self) -> sp120::kinematics::SliderVector {
+        self.cockpit_and_sliders + self.links
+    }
+}
+
+/// [`Loads`] for `motion` on `p`.
+pub fn loads(p: &Platform, motion: &sp120::loads::CockpitMotion) -> Loads {
+    use sp120::kinematics::{inverse, slider_rates_and_accels, InverseJacobian};
+    use sp120::loads::{cockpit_joint_loads, link_loads, slider_inertia_loads};
+    let ik = inverse(p, &motion.pose).expect("reachable");
+    let j = InverseJacobian::new(p, &ik).unwrap().invert(1e6).unwrap();
+    let (rates, accels) = slider_rates_and_accels(
+        p,
+        &ik,
+        &motion.velocity_base,
+        &motion.omega_base,
+        &motion.accel_base,
+        &motion.alpha_base,
+    );
+    Loads {
+        cockpit_and_sliders: cockpit_joint_loads(p, &j, motion) + slider_inertia_loads(p, &accels),
+        links: link_loads(p, &ik, &j, motion, &accels),
+        rates,
+    }
 }
 
 /// The shipped config and platform.
