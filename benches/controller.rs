@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use sp120::backend::{AxisCommands, AxisState, AxisStates};
 use sp120::config::Config;
-use sp120::controller::{ControllerKind, LoadPredictor};
+use sp120::controller::{ControllerKind, LoadModel, LoadPredictor};
 use sp120::platform::Platform;
 use sp120::scenario::Scenario;
 use std::hint::black_box;
@@ -36,6 +36,19 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % n;
             predictor.loads_at(black_box(k as f64 * s.plan.period_s()))
+        })
+    });
+    // What the links' term of the default load model costs: the paper's J^T F alone.
+    let cockpit_only = LoadPredictor::new(
+        s.platform.clone(),
+        s.plan.clone(),
+        &s.config.kinematics,
+        LoadModel::Cockpit,
+    );
+    c.bench_function("load prediction (cockpit model)", |b| {
+        b.iter(|| {
+            k = (k + 1) % n;
+            cockpit_only.loads_at(black_box(k as f64 * s.plan.period_s()))
         })
     });
     for kind in [ControllerKind::Switching, ControllerKind::Independent] {
