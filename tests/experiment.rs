@@ -156,3 +156,33 @@ fn the_committed_chichi_baseline_still_holds() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn the_scaling_keeps_links_apart_and_says_which_margin_cannot_be_kept() {
+    // The default scale is set by the link clearance: every planned pose keeps 2 cm.
+    let s = chichi();
+    let mut worst = f64::INFINITY;
+    for k in 0..s.plan.len() {
+        let ik = sp120::kinematics::inverse(&s.platform, &s.plan.motion(k).pose).unwrap();
+        worst =
+            worst.min(sp120::kinematics::interference::link_clearance(&s.platform, &ik).distance_m);
+    }
+    let want = s.config.motion.ground_motion.min_link_clearance_m;
+    assert!(
+        worst >= want - 1e-9 && worst < want + 2e-3,
+        "closest links {worst} m"
+    );
+    // More clearance than the links have even at home: no scale can give it.
+    let config = Config::from_overlay_texts(&[
+        ("chichi.toml", CHICHI),
+        (
+            "tight",
+            "[motion.ground_motion]\nmin_link_clearance_m = 0.5\n",
+        ),
+    ])
+    .unwrap();
+    let platform = Platform::shipped(&config.platform).unwrap();
+    let e = Scenario::build(config, platform).unwrap_err().to_string();
+    assert!(e.contains("min_link_clearance_m = 0.5"), "{e}");
+    assert!(e.contains("at home are 0.126 m apart"), "{e}");
+}

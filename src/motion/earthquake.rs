@@ -111,7 +111,24 @@ impl Earthquake {
         };
         let home = platform.cockpit.home;
         let fits = |t: &GroundTrajectory| fits_workspace(platform, &home, t, settings);
-        let processed = process_ground_motion(&motion, &options, fits).map_err(ground)?;
+        let processed = process_ground_motion(&motion, &options, fits).map_err(|e| match e {
+            // Say which margins could not be kept, and where they are set.
+            GroundMotionError::NoFittingScale { smallest_scale } => MotionError::Setting {
+                key: "motion.ground_motion".into(),
+                reason: format!(
+                    "no amplitude scale down to {smallest_scale:.1e} keeps the motion inside the \
+                     workspace with stroke_margin_m = {}, gap_margin_m = {} and \
+                     min_link_clearance_m = {} (the links at home are {:.3} m apart): loosen one",
+                    settings.stroke_margin_m,
+                    settings.gap_margin_m,
+                    settings.min_link_clearance_m,
+                    inverse(platform, &home)
+                        .map(|ik| link_clearance(platform, &ik).distance_m)
+                        .unwrap_or(f64::NAN)
+                ),
+            },
+            e => ground(e),
+        })?;
         Ok(Self {
             home,
             trajectory: processed.trajectory,
