@@ -227,3 +227,57 @@ fn controller_lists_expand_fixed_all_and_name_a_bad_entry() {
     let e = ControllerKind::parse_list("switching,fixed:7", 1).unwrap_err();
     assert!(e.to_string().contains("fixed master axis 7"), "{e}");
 }
+
+/// Collects the time index of every cycle.
+struct Indices(Vec<f64>);
+
+impl sp120::run::RunObserver for Indices {
+    fn on_cycle(&mut self, f: &sp120::run::CycleFrame<'_>) -> Result<(), String> {
+        self.0.push(f.report.time_index_s);
+        Ok(())
+    }
+}
+
+#[test]
+fn the_index_rate_changes_by_at_most_its_step_and_the_jitter_goes_with_it() {
+    // Saturated, so the ECAM's index jumps (the saturated sinusoid of the tests above).
+    let base = format!("{MODEL}[servo]\nforce_limit_n = 600.0\n");
+    let run_with = |step: f64| {
+        let s = scenario(&format!(
+            "{base}[controller]\nkind = \"switching\"\nmax_index_rate_step = {step}\n"
+        ));
+        let mut b = s.backend().unwrap();
+        let mut c = s.controller(ControllerKind::Switching).unwrap();
+        let mut obs = Indices(Vec::new());
+        let out = run_closed_loop(
+            &s.platform,
+            &s.config.kinematics,
+            &s.plan,
+            b.as_mut(),
+            c.as_mut(),
+            &mut obs,
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        let t = s.plan.period_s();
+        // The first cycle starts from rate 1 at index 0.
+        let mut idx = vec![0.0];
+        idx.extend(obs.0);
+        let worst_step = idx
+            .windows(3)
+            .map(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() / t)
+            .fold(0.0, f64::max);
+        (worst_step, out.summary)
+    };
+    let (free_step, free) = run_with(0.0);
+    let (bounded_step, bounded) = run_with(0.2);
+    // Without the bound the rate changes by more than the bound allows, so the bound acts.
+    assert!(free_step > 0.3, "the unbounded index jumps: {free_step}");
+    assert!(bounded_step <= 0.2 + 1e-9, "{bounded_step}");
+    assert!(
+        bounded.max_setpoint_acceleration_m_s2 < free.max_setpoint_acceleration_m_s2,
+        "{} vs {}",
+        bounded.max_setpoint_acceleration_m_s2,
+        free.max_setpoint_acceleration_m_s2
+    );
+}

@@ -43,6 +43,9 @@ pub struct EcamOptions {
     pub switch_hysteresis: f64,
     /// Minimum time between master switches (s).
     pub min_dwell_s: f64,
+    /// Largest change of the index rate (advance per period over T) from one cycle to the next;
+    /// 0 for none (the paper's rule).
+    pub max_index_rate_step: f64,
 }
 
 /// The paper's ECAM controller.
@@ -55,6 +58,8 @@ pub struct EcamController {
     force_limits_n: [f64; AXES],
     cams: CamSet,
     time_index_s: f64,
+    /// The last cycle's index rate.
+    rate: f64,
 }
 
 impl EcamController {
@@ -81,6 +86,7 @@ impl EcamController {
             force_limits_n,
             cams,
             time_index_s: 0.0,
+            rate: 1.0,
         })
     }
 }
@@ -139,7 +145,18 @@ impl Controller for EcamController {
             (t_lo, None)
         };
 
+        // The solved index jumps where the master is slow or just switched; its slaves' setpoints
+        // jump with it. A bound on how fast the index rate may change smooths them (the index
+        // still never passes wall-clock time, so there the bound can give way).
+        let step = self.options.max_index_rate_step;
+        let t_hat = if step > 0.0 && outcome.is_some() {
+            let r = ((t_hat - t_lo) / plan_t).clamp(self.rate - step, self.rate + step);
+            (t_lo + r * plan_t).clamp(t_lo, t_hi.max(t_lo))
+        } else {
+            t_hat
+        };
         let rate = ((t_hat - t_lo) / plan_t).clamp(0.0, 2.0);
+        self.rate = rate;
         self.cams
             .commands(self.predictor.plan(), t_hat, rate, &loads, commands);
         self.time_index_s = t_hat;
