@@ -4,6 +4,7 @@
 //!   fast, for sweeps.
 //! - [`rapier`]: the closed-chain rigid-body model in rapier3d (sliders, links, cockpit).
 
+mod axes;
 pub mod model;
 pub mod rapier;
 

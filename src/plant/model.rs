@@ -17,9 +17,9 @@
 use nalgebra::{Matrix6, Vector3};
 use serde::Deserialize;
 
+use super::axes::AxisBank;
 use crate::backend::{
-    check_commands, AxisCommands, AxisFlags, AxisState, AxisStates, BackendError, Lifecycle,
-    LifecycleMachine, PlantTruth, ServoBackend,
+    AxisCommands, AxisFlags, AxisStates, BackendError, Lifecycle, PlantTruth, ServoBackend,
 };
 use crate::config::{positive, ConfigError, KinematicsSettings};
 use crate::kinematics::{
@@ -58,16 +58,8 @@ pub struct ModelPlant {
     kinematics: KinematicsSettings,
     settings: ModelPlantSettings,
     servo: ServoLaw,
-    period_s: f64,
-    substeps: usize,
-    lifecycle: LifecycleMachine,
-    position_m: SliderVector,
-    velocity_m_s: SliderVector,
+    axes: AxisBank,
     pose: Pose,
-    held: AxisCommands,
-    force_n: SliderVector,
-    flags: [AxisFlags; AXES],
-    strokes: [[f64; 2]; AXES],
 }
 
 /// One evaluation of the dynamics.
@@ -93,43 +85,22 @@ impl ModelPlant {
             backend: "model".into(),
             reason,
         };
-        let ratio = period_s / settings.step_s;
-        let substeps = ratio.round();
-        if !(substeps >= 1.0) || (ratio - substeps).abs() > 1e-9 {
-            return Err(fault(format!(
-                "the control period {period_s} s is not a whole number of {} s steps",
-                settings.step_s
-            )));
-        }
         let ik = inverse(platform, start).map_err(|e| fault(format!("start pose: {e}")))?;
-        let held = std::array::from_fn(|i| AxisCommand {
-            position_m: ik.sliders_m[i],
-            ..Default::default()
-        });
         Ok(Self {
             platform: platform.clone(),
             kinematics: kinematics.clone(),
             settings,
             servo: ServoLaw::new(servo),
-            period_s,
-            substeps: substeps as usize,
-            lifecycle: LifecycleMachine::new("model"),
-            position_m: ik.sliders_m,
-            velocity_m_s: SliderVector::zeros(),
+            axes: AxisBank::new(
+                "model",
+                platform,
+                period_s,
+                settings.step_s,
+                "plant.model.step_s",
+                ik.sliders_m,
+            )?,
             pose: *start,
-            held,
-            force_n: SliderVector::zeros(),
-            flags: [AxisFlags::default(); AXES],
-            strokes: std::array::from_fn(|i| platform.sliders[i].stroke_m),
         })
-    }
-
-    fn fault(&mut self, reason: String) -> BackendError {
-        self.lifecycle.fault();
-        BackendError::Fault {
-            backend: "model".into(),
-            reason,
-        }
     }
 
     fn derivative(
@@ -197,25 +168,16 @@ impl ModelPlant {
     /// Advances one control period towards `target`, interpolating from the held setpoints.
     fn advance(&mut self, target: &AxisCommands) -> Result<(), String> {
         let h = self.settings.step_s;
-        let from = self.held;
-        let n = self.substeps as f64;
+        let substeps = self.axes.substeps;
+        let n = substeps as f64;
         let mut flags = [AxisFlags::default(); AXES];
-        for step in 0..self.substeps {
-            let at = |frac: f64| {
-                move |i: usize| {
-                    let a = &from[i];
-                    let b = &target[i];
-                    AxisCommand {
-                        position_m: a.position_m + (b.position_m - a.position_m) * frac,
-                        velocity_m_s: a.velocity_m_s + (b.velocity_m_s - a.velocity_m_s) * frac,
-                        force_n: a.force_n + (b.force_n - a.force_n) * frac,
-                    }
-                }
-            };
+        for step in 0..substeps {
             let s0 = step as f64 / n;
             let s_half = (step as f64 + 0.5) / n;
             let s1 = (step as f64 + 1.0) / n;
-            let (p, v) = (self.position_m, self.velocity_m_s);
+            let axes = &self.axes;
+            let at = |frac: f64| move |i: usize| axes.setpoint(target, i, frac);
+            let (p, v) = (axes.position_m, axes.velocity_m_s);
             let k1 = self.derivative(&p, &v, &self.pose, &at(s0))?;
             let k2 = self.derivative(
                 &(p + v * (h / 2.0)),
@@ -228,11 +190,11 @@ impl ModelPlant {
             let k3 = self.derivative(&(p + v2 * (h / 2.0)), &v3, &k2.pose, &at(s_half))?;
             let v4 = v + k3.accel * h;
             let k4 = self.derivative(&(p + v3 * h), &v4, &k3.pose, &at(s1))?;
-            self.position_m = p + (v + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
-            self.velocity_m_s =
+            self.axes.position_m = p + (v + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
+            self.axes.velocity_m_s =
                 v + (k1.accel + k2.accel * 2.0 + k3.accel * 2.0 + k4.accel) * (h / 6.0);
             self.pose = k4.pose;
-            self.force_n = k1.force;
+            self.axes.force_n = k1.force;
             for (i, f) in flags.iter_mut().enumerate() {
                 f.force_saturated |= k1.saturated[i];
                 f.command_saturated |= k1.command_saturated[i];
@@ -240,78 +202,53 @@ impl ModelPlant {
         }
         let fk = forward(
             &self.platform,
-            &self.position_m,
+            &self.axes.position_m,
             &self.pose,
             &self.kinematics,
         )
         .map_err(|e| e.to_string())?;
         self.pose = fk.pose;
-        for (i, f) in flags.iter_mut().enumerate() {
-            let [lo, hi] = self.strokes[i];
-            f.at_limit = self.position_m[i] <= lo || self.position_m[i] >= hi;
-        }
-        self.flags = flags;
-        self.held = *target;
-        if let Some(i) = flags.iter().position(|f| f.at_limit) {
-            return Err(format!(
-                "slider {} reached its limit switch at {:.6} m",
-                i + 1,
-                self.position_m[i]
-            ));
-        }
-        Ok(())
+        self.axes.finish_period(target, flags)
     }
 }
 
 impl ServoBackend for ModelPlant {
     fn name(&self) -> &str {
-        "model"
+        self.axes.name()
     }
 
     fn period_s(&self) -> f64 {
-        self.period_s
+        self.axes.period_s
     }
 
     fn lifecycle(&self) -> Lifecycle {
-        self.lifecycle.state()
+        self.axes.lifecycle()
     }
 
     fn configure(&mut self) -> Result<(), BackendError> {
-        self.lifecycle.configure()
+        self.axes.machine().configure()
     }
 
     fn enable(&mut self) -> Result<(), BackendError> {
-        self.lifecycle.enable()?;
-        // Powering up holds the measured positions.
-        self.held = std::array::from_fn(|i| AxisCommand {
-            position_m: self.position_m[i],
-            ..Default::default()
-        });
-        Ok(())
+        self.axes.enable()
     }
 
     fn disable(&mut self) -> Result<(), BackendError> {
-        self.lifecycle.disable()
+        self.axes.machine().disable()
     }
 
     fn reset_fault(&mut self) -> Result<(), BackendError> {
-        self.lifecycle.reset_fault()
+        self.axes.machine().reset_fault()
     }
 
     fn read(&mut self) -> Result<AxisStates, BackendError> {
-        self.lifecycle.check_read()?;
-        Ok(std::array::from_fn(|i| AxisState {
-            position_m: self.position_m[i],
-            velocity_m_s: self.velocity_m_s[i],
-            force_n: self.force_n[i],
-            flags: self.flags[i],
-        }))
+        self.axes.read()
     }
 
     fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError> {
-        self.lifecycle.check_write()?;
-        check_commands("model", commands, &self.strokes)?;
-        self.advance(commands).map_err(|reason| self.fault(reason))
+        self.axes.check_write(commands)?;
+        self.advance(commands)
+            .map_err(|reason| self.axes.fault(reason))
     }
 
     fn truth(&self) -> Option<PlantTruth> {

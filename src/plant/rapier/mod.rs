@@ -37,14 +37,14 @@ mod world;
 
 pub use settings::{Formulation, RapierPlantSettings};
 
+use super::axes::AxisBank;
 use crate::backend::{
-    check_commands, AxisCommands, AxisFlags, AxisState, AxisStates, BackendError, Lifecycle,
-    LifecycleMachine, PlantTruth, ServoBackend,
+    AxisCommands, AxisFlags, AxisStates, BackendError, Lifecycle, PlantTruth, ServoBackend,
 };
 use crate::config::KinematicsSettings;
-use crate::kinematics::{inverse, InverseJacobian, Pose, SliderVector};
+use crate::kinematics::{inverse, InverseJacobian, Pose};
 use crate::platform::{Platform, AXES};
-use crate::servo::{AxisCommand, ServoLaw, ServoParams};
+use crate::servo::{ServoLaw, ServoParams};
 use world::Mechanism;
 
 const NAME: &str = "rapier";
@@ -53,16 +53,8 @@ const NAME: &str = "rapier";
 pub struct RapierPlant {
     settings: RapierPlantSettings,
     servo: ServoLaw,
-    period_s: f64,
-    substeps: usize,
-    lifecycle: LifecycleMachine,
+    axes: AxisBank,
     mech: Mechanism,
-    held: AxisCommands,
-    position_m: SliderVector,
-    velocity_m_s: SliderVector,
-    force_n: SliderVector,
-    flags: [AxisFlags; AXES],
-    strokes: [[f64; 2]; AXES],
     pose: Pose,
     closure_m: f64,
     clearance_m: f64,
@@ -72,8 +64,8 @@ impl std::fmt::Debug for RapierPlant {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RapierPlant")
             .field("settings", &self.settings)
-            .field("lifecycle", &self.lifecycle.state())
-            .field("position_m", &self.position_m)
+            .field("lifecycle", &self.axes.lifecycle())
+            .field("position_m", &self.axes.position_m)
             .field("pose", &self.pose)
             .finish_non_exhaustive()
     }
@@ -97,14 +89,6 @@ impl RapierPlant {
         start: &Pose,
     ) -> Result<Self, BackendError> {
         settings.validate().map_err(|e| fault(e.to_string()))?;
-        let ratio = period_s / settings.step_s;
-        let substeps = ratio.round();
-        if !(substeps >= 1.0) || (ratio - substeps).abs() > 1e-9 {
-            return Err(fault(format!(
-                "the control period {period_s} s is not a whole number of plant.rapier.step_s = {} s",
-                settings.step_s
-            )));
-        }
         let ik = inverse(platform, start).map_err(|e| fault(format!("start pose: {e}")))?;
         // A near-singular start could let the closed chain assemble in another mode while every
         // joint holds; refuse it as the kinematics would.
@@ -113,23 +97,19 @@ impl RapierPlant {
             .map_err(|e| fault(format!("start pose: {e}")))?;
         let mut mech = Mechanism::build(platform, &settings).map_err(fault)?;
         mech.place(platform, &ik).map_err(fault)?;
-        let held = std::array::from_fn(|i| AxisCommand {
-            position_m: ik.sliders_m[i],
-            ..Default::default()
-        });
+        let axes = AxisBank::new(
+            NAME,
+            platform,
+            period_s,
+            settings.step_s,
+            "plant.rapier.step_s",
+            ik.sliders_m,
+        )?;
         let mut plant = Self {
             settings,
             servo: ServoLaw::new(servo),
-            period_s,
-            substeps: substeps as usize,
-            lifecycle: LifecycleMachine::new(NAME),
+            axes,
             mech,
-            held,
-            position_m: ik.sliders_m,
-            velocity_m_s: SliderVector::zeros(),
-            force_n: SliderVector::zeros(),
-            flags: [AxisFlags::default(); AXES],
-            strokes: std::array::from_fn(|i| platform.sliders[i].stroke_m),
             pose: *start,
             closure_m: 0.0,
             clearance_m: f64::INFINITY,
@@ -137,7 +117,7 @@ impl RapierPlant {
         plant.sample().map_err(fault)?;
         // rapier stores f32: until the first step, report the exact start rather than its
         // rounding (about 3e-8 m at 1 m).
-        plant.position_m = ik.sliders_m;
+        plant.axes.position_m = ik.sliders_m;
         plant.pose = *start;
         Ok(plant)
     }
@@ -160,28 +140,23 @@ impl RapierPlant {
     /// Advances the physics by one step with the held setpoints (for benches: a control period
     /// is `write`, which also checks the commands and samples the state).
     pub fn physics_step(&mut self) {
-        let held = self.held;
-        self.step(&held, &held, 0.5);
+        let held = self.axes.held;
+        self.step(&held, 0.5);
     }
 
-    /// One physics step with the setpoint interpolated at `frac` from `from` to `to`; returns
-    /// the flags of the servo evaluations.
-    fn step(&mut self, from: &AxisCommands, to: &AxisCommands, frac: f64) -> [AxisFlags; AXES] {
+    /// One physics step with the setpoint interpolated at `frac` from the held setpoints to
+    /// `target`; returns the flags of the servo evaluations.
+    fn step(&mut self, target: &AxisCommands, frac: f64) -> [AxisFlags; AXES] {
         let mut flags = [AxisFlags::default(); AXES];
         let damping = self.settings.rail_damping_n_s_per_m;
-        for i in 0..AXES {
-            let (a, b) = (&from[i], &to[i]);
-            let cmd = AxisCommand {
-                position_m: a.position_m + (b.position_m - a.position_m) * frac,
-                velocity_m_s: a.velocity_m_s + (b.velocity_m_s - a.velocity_m_s) * frac,
-                force_n: a.force_n + (b.force_n - a.force_n) * frac,
-            };
+        for (i, flag) in flags.iter_mut().enumerate() {
+            let cmd = self.axes.setpoint(target, i, frac);
             let p = self.mech.slider_position(i);
             let v = self.mech.slider_velocity(i);
             let out = self.servo.force(&cmd, p, v);
-            self.force_n[i] = out.force_n;
-            flags[i].force_saturated = out.force_saturated;
-            flags[i].command_saturated = out.command_saturated;
+            self.axes.force_n[i] = out.force_n;
+            flag.force_saturated = out.force_saturated;
+            flag.command_saturated = out.command_saturated;
             self.mech.set_slider_force(i, out.force_n - damping * v);
         }
         self.mech.world.step();
@@ -190,11 +165,12 @@ impl RapierPlant {
 
     /// Reads the state back from the world and checks it.
     fn sample(&mut self) -> Result<(), String> {
+        let axes = &mut self.axes;
         for i in 0..AXES {
-            self.position_m[i] = self.mech.slider_position(i);
-            self.velocity_m_s[i] = self.mech.slider_velocity(i);
+            axes.position_m[i] = self.mech.slider_position(i);
+            axes.velocity_m_s[i] = self.mech.slider_velocity(i);
         }
-        if !(self.position_m.iter().chain(self.velocity_m_s.iter())).all(|v| v.is_finite()) {
+        if !(axes.position_m.iter().chain(axes.velocity_m_s.iter())).all(|v| v.is_finite()) {
             return Err("the simulation diverged (non-finite slider state)".into());
         }
         self.pose = self
@@ -220,86 +196,57 @@ impl RapierPlant {
     }
 
     fn advance(&mut self, target: &AxisCommands) -> Result<(), String> {
-        let from = self.held;
-        let n = self.substeps as f64;
+        let n = self.axes.substeps;
         let mut flags = [AxisFlags::default(); AXES];
-        for k in 0..self.substeps {
-            let f = self.step(&from, target, (k as f64 + 0.5) / n);
+        for k in 0..n {
+            let f = self.step(target, (k as f64 + 0.5) / n as f64);
             for (acc, f) in flags.iter_mut().zip(f) {
                 acc.force_saturated |= f.force_saturated;
                 acc.command_saturated |= f.command_saturated;
             }
         }
-        self.held = *target;
         self.sample()?;
-        for (i, f) in flags.iter_mut().enumerate() {
-            let [lo, hi] = self.strokes[i];
-            f.at_limit = self.position_m[i] <= lo || self.position_m[i] >= hi;
-        }
-        self.flags = flags;
-        if let Some(i) = flags.iter().position(|f| f.at_limit) {
-            return Err(format!(
-                "slider {} reached its limit switch at {:.6} m",
-                i + 1,
-                self.position_m[i]
-            ));
-        }
-        Ok(())
+        self.axes.finish_period(target, flags)
     }
 }
 
 impl ServoBackend for RapierPlant {
     fn name(&self) -> &str {
-        NAME
+        self.axes.name()
     }
 
     fn period_s(&self) -> f64 {
-        self.period_s
+        self.axes.period_s
     }
 
     fn lifecycle(&self) -> Lifecycle {
-        self.lifecycle.state()
+        self.axes.lifecycle()
     }
 
     fn configure(&mut self) -> Result<(), BackendError> {
-        self.lifecycle.configure()
+        self.axes.machine().configure()
     }
 
     fn enable(&mut self) -> Result<(), BackendError> {
-        self.lifecycle.enable()?;
-        // Powering up holds the measured positions.
-        self.held = std::array::from_fn(|i| AxisCommand {
-            position_m: self.position_m[i],
-            ..Default::default()
-        });
-        Ok(())
+        self.axes.enable()
     }
 
     fn disable(&mut self) -> Result<(), BackendError> {
-        self.lifecycle.disable()
+        self.axes.machine().disable()
     }
 
     fn reset_fault(&mut self) -> Result<(), BackendError> {
-        self.lifecycle.reset_fault()
+        self.axes.machine().reset_fault()
     }
 
     fn read(&mut self) -> Result<AxisStates, BackendError> {
-        self.lifecycle.check_read()?;
-        Ok(std::array::from_fn(|i| AxisState {
-            position_m: self.position_m[i],
-            velocity_m_s: self.velocity_m_s[i],
-            force_n: self.force_n[i],
-            flags: self.flags[i],
-        }))
+        self.axes.read()
     }
 
     fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError> {
-        self.lifecycle.check_write()?;
-        check_commands(NAME, commands, &self.strokes)?;
-        self.advance(commands).map_err(|reason| {
-            self.lifecycle.fault();
-            fault(reason)
-        })
+        self.axes.check_write(commands)?;
+        self.advance(commands)
+            .map_err(|reason| self.axes.fault(reason))
     }
 
     fn truth(&self) -> Option<PlantTruth> {
