@@ -51,20 +51,31 @@ impl RrdSummary {
     }
 }
 
+fn decode_error(path: &Path, reason: String) -> RecordingError {
+    RecordingError::Decode {
+        path: path.to_path_buf(),
+        reason,
+    }
+}
+
+/// The messages of the file at `path`, decoded one by one.
+fn decode(
+    path: &Path,
+) -> Result<impl Iterator<Item = Result<LogMsg, RecordingError>>, RecordingError> {
+    let file = std::fs::File::open(path).map_err(|e| decode_error(path, e.to_string()))?;
+    let decoder =
+        rerun::external::re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file))
+            .map_err(|e| decode_error(path, e.to_string()))?;
+    let path = path.to_path_buf();
+    Ok(decoder.map(move |m| m.map_err(|e| decode_error(&path, e.to_string()))))
+}
+
 /// Decodes every message of `path` (the cheap check: no chunk is indexed) and returns how many
 /// there are; fails unless the file holds recording data.
 pub fn check(path: &Path) -> Result<usize, RecordingError> {
-    let err = |reason: String| RecordingError::Decode {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-    let decoder =
-        rerun::external::re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file))
-            .map_err(|e| err(e.to_string()))?;
     let (mut messages, mut data) = (0, 0);
-    for msg in decoder {
-        let msg = msg.map_err(|e| err(e.to_string()))?;
+    for msg in decode(path)? {
+        let msg = msg?;
         messages += 1;
         if let LogMsg::ArrowMsg(store, _) = &msg {
             if store.kind() == StoreKind::Recording {
@@ -73,28 +84,24 @@ pub fn check(path: &Path) -> Result<usize, RecordingError> {
         }
     }
     if data == 0 {
-        return Err(err("the file holds no recording data".into()));
+        return Err(decode_error(
+            path,
+            "the file holds no recording data".into(),
+        ));
     }
     Ok(messages)
 }
 
 /// Decodes `path` completely.
 pub fn summarize(path: &Path) -> Result<RrdSummary, RecordingError> {
-    let err = |reason: String| RecordingError::Decode {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-    let decoder =
-        rerun::external::re_log_encoding::DecoderApp::decode_eager(std::io::BufReader::new(file))
-            .map_err(|e| err(e.to_string()))?;
+    let err = |reason: String| decode_error(path, reason);
     let mut out = RrdSummary {
         path: path.to_path_buf(),
         ..Default::default()
     };
     let text_component = rerun::TextLog::descriptor_text().component;
-    for msg in decoder {
-        let msg = msg.map_err(|e| err(e.to_string()))?;
+    for msg in decode(path)? {
+        let msg = msg?;
         out.messages += 1;
         let LogMsg::ArrowMsg(store, arrow) = &msg else {
             continue;
