@@ -323,8 +323,8 @@ struct Accumulator {
     max_closure: f64,
     min_clearance: Option<f64>,
     fk_vs_body: f64,
-    /// The last two setpoints, newest first, once there are that many.
-    setpoints: Vec<[f64; AXES]>,
+    /// The last two setpoints, newest first, as they arrive.
+    setpoints: [Option<[f64; AXES]>; 2],
     max_setpoint_accel: f64,
 }
 
@@ -341,14 +341,13 @@ fn pose_distance(platform: &Platform, a: &Pose, b: &Pose) -> f64 {
 impl Accumulator {
     fn add_setpoints(&mut self, commands: &AxisCommands, period_s: f64) {
         let p: [f64; AXES] = std::array::from_fn(|i| commands[i].position_m);
-        if let [p1, p2] = self.setpoints[..] {
+        if let [Some(p1), Some(p2)] = self.setpoints {
             for i in 0..AXES {
                 let a = (p[i] - 2.0 * p1[i] + p2[i]) / (period_s * period_s);
                 self.max_setpoint_accel = self.max_setpoint_accel.max(a.abs());
             }
         }
-        self.setpoints.insert(0, p);
-        self.setpoints.truncate(2);
+        self.setpoints = [Some(p), self.setpoints[0]];
     }
 
     fn add(
