@@ -3,7 +3,7 @@
 //! alone, so the ratio shows what the ECAM itself costs.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use sp120::backend::{AxisCommands, AxisState, AxisStates};
+use sp120::axis::{AxisCommands, AxisState, AxisStates};
 use sp120::config::Config;
 use sp120::controller::{ControllerKind, LoadModel, LoadPredictor};
 use sp120::platform::Platform;

@@ -1,10 +1,12 @@
-//! One kinematics evaluation at one pose: IK, J^-1, J and the loads J^T F.
-//! The baseline in the same run is IK alone, so the ratio survives a noisy machine.
+//! One kinematics evaluation at one pose: IK, J^-1, J and the loads J^T F; and forward
+//! kinematics as the run does it every cycle (Newton-Raphson seeded with the last cycle's
+//! pose, 1 mm and 1 mrad away). The baseline in the same run is IK alone, so the ratios survive
+//! a noisy machine.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector3;
 use sp120::config::Config;
-use sp120::kinematics::{inverse, InverseJacobian, Pose};
+use sp120::kinematics::{forward, inverse, InverseJacobian, Pose};
 use sp120::loads::{cockpit_joint_loads, CockpitMotion};
 use sp120::platform::Platform;
 use std::hint::black_box;
@@ -33,6 +35,11 @@ fn bench(c: &mut Criterion) {
                 .expect("j");
             cockpit_joint_loads(&p, &j, black_box(&motion))
         })
+    });
+    let sliders = inverse(&p, &pose).expect("ik").sliders_m;
+    let seed = Pose::from_array([0.051, -0.031, 1.321, 0.041, -0.031, 0.051]);
+    c.bench_function("fk from the last cycle's pose", |b| {
+        b.iter(|| forward(&p, black_box(&sliders), black_box(&seed), &cfg.kinematics).expect("fk"))
     });
 }
 

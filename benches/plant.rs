@@ -4,7 +4,8 @@
 //! same run, so the ratio survives a noisy machine.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use sp120::backend::{AxisCommand, AxisCommands, ServoBackend};
+use sp120::axis::{AxisCommand, AxisCommands};
+use sp120::backend::ServoBackend;
 use sp120::config::Config;
 use sp120::plant::{Formulation, ModelPlant, RapierPlant, RapierPlantSettings};
 use sp120::platform::Platform;

@@ -7,9 +7,9 @@ use std::sync::atomic::AtomicBool;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sp120::config::Config;
-use sp120::platform::{Platform, SHIPPED_URDF};
+use sp120::platform::Platform;
 use sp120::recording::{self, RecorderOptions, RunEnd, Scene, Session, SinkOptions};
-use sp120::run::{run_closed_loop, NoObserver, RunObserver};
+use sp120::run::{NoObserver, RunObserver};
 use sp120::scenario::Scenario;
 
 const SCENARIO: &str = include_str!("../assets/scenarios/sinusoid.toml");
@@ -23,14 +23,12 @@ fn scenario() -> Scenario {
 }
 
 fn run(sc: &Scenario, observer: &mut dyn RunObserver) -> usize {
-    let mut ctrl = sc.controller(sc.controller).expect("controller");
-    let mut backend = sc.backend().expect("backend");
-    run_closed_loop(
-        &sc.platform,
-        &sc.config.kinematics,
-        &sc.plan,
-        backend.as_mut(),
-        ctrl.as_mut(),
+    // Unsupervised: the bench measures the recorder's cost on the bare loop.
+    sp120::session::run_on(
+        sc,
+        sc.controller,
+        sc.backend().expect("backend"),
+        sp120::session::Supervision::Off,
         observer,
         &AtomicBool::new(false),
     )
@@ -46,7 +44,7 @@ fn recorded(sc: &Scenario, file: &std::path::Path) -> u64 {
     };
     let session = Session::open(&sinks, "bench").expect("session");
     recording::blueprint::send(session.stream()).expect("blueprint");
-    let scene = Scene::from_urdf(&sc.platform, SHIPPED_URDF, "shipped").expect("scene");
+    let scene = Scene::from_platform(&sc.platform).expect("scene");
     scene
         .log(session.stream(), &sc.platform, "# bench")
         .expect("scene");
@@ -55,8 +53,6 @@ fn recorded(sc: &Scenario, file: &std::path::Path) -> u64 {
         &sc.platform,
         scene,
         sc.force_limits_n(),
-        sc.plan.period_s(),
-        sc.plan.end_s(),
         RecorderOptions::default(),
     )
     .expect("recorder");

@@ -26,7 +26,10 @@
 // suggested `partial_cmp` form hides that intent.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod atomic;
+pub mod axis;
 pub mod backend;
+pub mod baseline;
 pub mod cam;
 pub mod cia402;
 pub mod config;
@@ -37,11 +40,14 @@ pub mod motion;
 pub mod plan;
 pub mod plant;
 pub mod platform;
+pub mod pose;
 pub mod recording;
 pub mod report;
 pub mod robust;
 pub mod run;
 pub mod scenario;
 pub mod servo;
+pub mod session;
+pub mod settings;
 pub mod signal;
 pub mod supervisor;

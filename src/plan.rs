@@ -2,11 +2,12 @@
 //! positions, rates and accelerations by the inverse kinematics.
 //!
 //! Sample k is the plan for time `k T`. Every planned pose is checked against the stroke and gap
-//! limits before a run starts, so an infeasible scenario fails up front and names the time and
+//! limits and for links that pass through each other before a run starts, so an infeasible scenario fails up front and names the time and
 //! the axis.
 
 use nalgebra::Vector3;
 
+use crate::kinematics::interference::check_links;
 use crate::kinematics::{inverse, slider_rates_and_accels, KinematicsError, Pose, SliderVector};
 use crate::loads::CockpitMotion;
 use crate::motion::MotionSource;
@@ -67,8 +68,9 @@ impl Plan {
         for k in 0..n {
             let t_s = k as f64 * period_s;
             let m = source.sample(t_s);
-            let ik =
-                inverse(platform, &m.pose).map_err(|source| PlanError::Pose { t_s, source })?;
+            let ik = inverse(platform, &m.pose)
+                .and_then(|ik| check_links(platform, &ik).map(|()| ik))
+                .map_err(|source| PlanError::Pose { t_s, source })?;
             let (rates, accels) = slider_rates_and_accels(
                 platform,
                 &ik,

@@ -9,15 +9,38 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use serde::Serialize;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
-use crate::backend::{AxisCommands, AxisStates, BackendError, PlantTruth, ServoBackend};
+use crate::axis::{AxisCommands, AxisStates};
+use crate::backend::{BackendError, PlantTruth, ServoBackend};
 use crate::cam::SolveOutcome;
-use crate::config::KinematicsSettings;
 use crate::controller::{Controller, ControllerError, CycleReport, MasterSwitch};
+use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{forward, KinematicsError, Pose};
 use crate::plan::Plan;
 use crate::platform::{Platform, AXES};
+use crate::settings::{positive, InvalidSetting};
+
+/// The `[run]` section: what a closed-loop run does.
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RunSettings {
+    /// A name for reports and recordings.
+    pub name: String,
+    /// Control period T (s).
+    pub control_period_s: f64,
+    /// Run length (s); 0 runs the whole motion.
+    pub duration_s: f64,
+}
+
+impl RunSettings {
+    /// Range checks, naming the dotted key of the first bad value.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        positive("run.control_period_s", self.control_period_s, false)?;
+        positive("run.duration_s", self.duration_s, true)
+    }
+}
 
 /// Errors of a run.
 #[derive(Debug, thiserror::Error)]
@@ -49,12 +72,12 @@ pub enum RunError {
         source: KinematicsError,
     },
     /// An observer (recording, progress) failed.
-    #[error("cycle {cycle}: {message}")]
+    #[error("cycle {cycle}: an observer of the run failed")]
     Observer {
         /// The cycle.
         cycle: usize,
-        /// What it said.
-        message: String,
+        /// Why.
+        source: ObserverError,
     },
     /// The backend's period differs from the plan's.
     #[error("the backend runs at {backend_s} s but the plan at {plan_s} s")]
@@ -75,29 +98,64 @@ pub struct CycleFrame<'a> {
     pub t_s: f64,
     /// The axis states measured at kT.
     pub states: &'a AxisStates,
-    /// The setpoints sent for (k+1)T.
+    /// The setpoints written for (k+1)T.
     pub commands: &'a AxisCommands,
+    /// What became of the write: `Err` when the backend refused or failed it (the run then
+    /// ends with that error after the observers have seen the cycle).
+    pub written: Result<(), &'a BackendError>,
     /// The controller's telemetry.
     pub report: &'a CycleReport,
     /// The actual cockpit pose at kT.
     pub actual: &'a Pose,
     /// The planned cockpit pose at kT.
     pub planned: &'a Pose,
+    /// The planned slider positions at kT (m), from the plan.
+    pub planned_sliders_m: &'a [f64; AXES],
+    /// The cycle's errors and setpoint acceleration, computed once for the summary and every
+    /// observer.
+    pub errors: &'a CycleErrors,
     /// The simulator's ground truth, if any.
     pub truth: Option<&'a PlantTruth>,
 }
 
+/// What one cycle measured against the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CycleErrors {
+    /// Actual minus planned roll, pitch and yaw at kT (rad).
+    pub attitude_rad: [f64; 3],
+    /// Actual minus planned position of G at kT, in the base frame (m).
+    pub translation_base_m: Vector3<f64>,
+    /// How far the time index of the setpoints is behind their wall-clock time
+    /// `min((k+1)T, plan end)` (s); 0 when ahead.
+    pub time_index_lag_s: f64,
+    /// The largest |second difference| of the setpoint positions over the axes, from this
+    /// cycle's setpoints and the two before them (m/s^2); `None` for the first two cycles.
+    pub setpoint_acceleration_m_s2: Option<f64>,
+}
+
 /// Sees every cycle (the recorder, a progress bar).
 pub trait RunObserver {
-    /// Called after each cycle's write.
-    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String>;
+    /// Called after each cycle's write, with its outcome.
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), crate::run::ObserverError>;
+}
+
+/// Why an observer failed (a recording sink, a full disk); it ends the run.
+#[derive(Debug, thiserror::Error)]
+#[error(transparent)]
+pub struct ObserverError(Box<dyn std::error::Error + Send + Sync>);
+
+impl ObserverError {
+    /// Wraps the observer's own error.
+    pub fn new(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
+        Self(e.into())
+    }
 }
 
 /// An observer that does nothing.
 pub struct NoObserver;
 
 impl RunObserver for NoObserver {
-    fn on_cycle(&mut self, _: &CycleFrame<'_>) -> Result<(), String> {
+    fn on_cycle(&mut self, _: &CycleFrame<'_>) -> Result<(), crate::run::ObserverError> {
         Ok(())
     }
 }
@@ -106,7 +164,7 @@ impl RunObserver for NoObserver {
 pub struct Observers<'a>(pub Vec<&'a mut dyn RunObserver>);
 
 impl RunObserver for Observers<'_> {
-    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String> {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), crate::run::ObserverError> {
         for o in self.0.iter_mut() {
             o.on_cycle(frame)?;
         }
@@ -229,13 +287,14 @@ pub fn run_closed_loop(
     backend.configure().map_err(be(0))?;
     backend.enable().map_err(be(0))?;
     let first = plan.sliders_at(0);
-    let start: AxisCommands = std::array::from_fn(|i| crate::servo::AxisCommand {
+    let start: AxisCommands = std::array::from_fn(|i| crate::axis::AxisCommand {
         position_m: first[i],
         ..Default::default()
     });
     backend.approach(&start, stop).map_err(be(0))?;
 
     let mut acc = Accumulator::default();
+    let mut history = SetpointHistory::default();
     let mut switches = Vec::new();
     let mut commands: AxisCommands = Default::default();
     let mut seed = plan.motion(0).pose;
@@ -276,26 +335,39 @@ pub fn run_closed_loop(
         };
         seed = actual;
         let planned = plan.motion(k).pose;
-        // The index is the setpoints' time; the wall clock for them is (k+1)T.
-        let lag_s = (((k + 1) as f64 * period).min(plan.end_s()) - report.time_index_s).max(0.0);
-        acc.add(&actual, &planned, &states, &report, lag_s, truth.as_ref());
-        acc.add_setpoints(&commands, period);
+        let planned_sliders_m: [f64; AXES] = plan.sliders_at(k).into();
+        let setpoints: [f64; AXES] = std::array::from_fn(|i| commands[i].position_m);
+        let a = actual.angles.to_array();
+        let p = planned.angles.to_array();
+        let errors = CycleErrors {
+            attitude_rad: std::array::from_fn(|c| a[c] - p[c]),
+            translation_base_m: actual.position_base - planned.position_base,
+            // The index is the setpoints' time; the wall clock for them is (k+1)T.
+            time_index_lag_s: (((k + 1) as f64 * period).min(plan.end_s()) - report.time_index_s)
+                .max(0.0),
+            setpoint_acceleration_m_s2: history.acceleration(&setpoints, period),
+        };
+        acc.add(&errors, &states, &report, truth.as_ref());
         if let Some(s) = report.switch {
             switches.push(s);
         }
+        let written = backend.write(&commands);
         observer
             .on_cycle(&CycleFrame {
                 cycle: k,
                 t_s,
                 states: &states,
                 commands: &commands,
+                written: written.as_ref().map(|_| ()),
                 report: &report,
                 actual: &actual,
                 planned: &planned,
+                planned_sliders_m: &planned_sliders_m,
+                errors: &errors,
                 truth: truth.as_ref(),
             })
-            .map_err(|message| RunError::Observer { cycle: k, message })?;
-        backend.write(&commands).map_err(be(k))?;
+            .map_err(|source| RunError::Observer { cycle: k, source })?;
+        written.map_err(be(k))?;
     }
     backend.conclude(stopped_early).map_err(be(acc.n))?;
     backend.disable().map_err(be(cycles))?;
@@ -323,9 +395,32 @@ struct Accumulator {
     max_closure: f64,
     min_clearance: Option<f64>,
     fk_vs_body: f64,
-    /// The last two setpoints, newest first, as they arrive.
-    setpoints: [Option<[f64; AXES]>; 2],
     max_setpoint_accel: f64,
+}
+
+/// The last two setpoint positions, newest first, for their second difference.
+#[derive(Default)]
+struct SetpointHistory {
+    prev: Option<[f64; AXES]>,
+    prev2: Option<[f64; AXES]>,
+}
+
+impl SetpointHistory {
+    /// The largest |p - 2 p1 + p2| / T^2 over the axes, once two setpoints came before `p`;
+    /// then remembers `p`.
+    fn acceleration(&mut self, p: &[f64; AXES], period_s: f64) -> Option<f64> {
+        let a = match (self.prev, self.prev2) {
+            (Some(p1), Some(p2)) => Some(
+                (0..AXES)
+                    .map(|i| ((p[i] - 2.0 * p1[i] + p2[i]) / (period_s * period_s)).abs())
+                    .fold(0.0, f64::max),
+            ),
+            _ => None,
+        };
+        self.prev2 = self.prev;
+        self.prev = Some(*p);
+        a
+    }
 }
 
 /// The largest distance between where two cockpit poses put an upper ball joint (m).
@@ -339,36 +434,23 @@ fn pose_distance(platform: &Platform, a: &Pose, b: &Pose) -> f64 {
 }
 
 impl Accumulator {
-    fn add_setpoints(&mut self, commands: &AxisCommands, period_s: f64) {
-        let p: [f64; AXES] = std::array::from_fn(|i| commands[i].position_m);
-        if let [Some(p1), Some(p2)] = self.setpoints {
-            for i in 0..AXES {
-                let a = (p[i] - 2.0 * p1[i] + p2[i]) / (period_s * period_s);
-                self.max_setpoint_accel = self.max_setpoint_accel.max(a.abs());
-            }
-        }
-        self.setpoints = [Some(p), self.setpoints[0]];
-    }
-
     fn add(
         &mut self,
-        actual: &Pose,
-        planned: &Pose,
+        errors: &CycleErrors,
         states: &AxisStates,
         report: &CycleReport,
-        lag_s: f64,
         truth: Option<&PlantTruth>,
     ) {
-        let a = actual.angles.to_array();
-        let p = planned.angles.to_array();
-        for c in 0..3 {
-            let e = a[c] - p[c];
+        for (c, e) in errors.attitude_rad.iter().enumerate() {
             self.sq[c] += e * e;
             self.max[c] = self.max[c].max(e.abs());
         }
-        self.sq_trans += (actual.position_base - planned.position_base).norm_squared();
+        self.sq_trans += errors.translation_base_m.norm_squared();
         self.n += 1;
-        self.max_lag = self.max_lag.max(lag_s);
+        self.max_lag = self.max_lag.max(errors.time_index_lag_s);
+        if let Some(a) = errors.setpoint_acceleration_m_s2 {
+            self.max_setpoint_accel = self.max_setpoint_accel.max(a);
+        }
         if (0..AXES).any(|i| states[i].flags.force_saturated) {
             self.saturated += 1;
         }

@@ -19,12 +19,20 @@ use crate::plant::{ModelPlant, PlantKind, RapierPlant};
 use crate::platform::{Platform, AXES};
 use crate::signal::welch_psd;
 
+/// The scenario `sp120 run` uses when none is given: the paper's experiment.
+pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../assets/scenarios/chichi.toml");
+/// Its name in messages and reports.
+pub const DEFAULT_SCENARIO_NAME: &str = "assets/scenarios/chichi.toml (built in)";
+
 /// Errors of building a scenario.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The configuration is invalid.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// A setting is out of range.
+    #[error(transparent)]
+    Setting(#[from] crate::settings::InvalidSetting),
     /// The motion source failed.
     #[error(transparent)]
     Motion(#[from] MotionError),
@@ -252,10 +260,10 @@ fn motion_source(config: &Config, platform: &Platform) -> Result<Source, Scenari
         }
         SourceKind::PoseCsv => {
             if m.pose_csv.file.is_empty() {
-                return Err(ConfigError::Invalid {
-                    key: "motion.pose_csv.file".into(),
-                    reason: "is empty but motion.source = \"pose_csv\"".into(),
-                }
+                return Err(ConfigError::from(crate::settings::invalid(
+                    "motion.pose_csv.file",
+                    "is empty but motion.source = \"pose_csv\"",
+                ))
                 .into());
             }
             (Box::new(PoseCsv::from_file(&m.pose_csv.file)?), None)

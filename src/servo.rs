@@ -21,10 +21,11 @@
 
 use serde::Deserialize;
 
-use crate::config::{positive, ConfigError};
+use crate::axis::AxisCommand;
+use crate::settings::{positive, InvalidSetting};
 
 /// Servo parameters of one axis (the `[servo]` section of the config).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ServoParams {
     /// K_a: proportional position gain (V/m).
@@ -70,7 +71,7 @@ impl ServoParams {
     }
 
     /// Range checks.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
         positive(
             "servo.position_gain_v_per_m",
             self.position_gain_v_per_m,
@@ -96,17 +97,6 @@ impl ServoParams {
         positive("servo.force_limit_n", self.force_limit_n, false)?;
         Ok(())
     }
-}
-
-/// A position setpoint with its feed-forward offsets, as a CSP drive receives it.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct AxisCommand {
-    /// Target position x_r along the rail (m).
-    pub position_m: f64,
-    /// Velocity offset (m/s).
-    pub velocity_m_s: f64,
-    /// Force offset (N).
-    pub force_n: f64,
 }
 
 /// What the servo law produced in one evaluation.

@@ -5,9 +5,10 @@ mod common;
 
 use common::ideal::IdealBackend;
 use common::shipped;
+use sp120::axis::{AxisCommand, AxisCommands};
 use sp120::backend::drives::DriveDescription;
 use sp120::backend::emulated::emulated_drives;
-use sp120::backend::{AxisCommand, AxisCommands, BackendError, Lifecycle, ServoBackend};
+use sp120::backend::{BackendError, Lifecycle, ServoBackend};
 use sp120::config::Config;
 use sp120::kinematics::inverse;
 use sp120::plant::{ModelPlant, RapierPlant};
@@ -88,7 +89,7 @@ fn resolution_m(name: &str) -> f64 {
     }
 }
 
-fn hold(states: &sp120::backend::AxisStates) -> AxisCommands {
+fn hold(states: &sp120::axis::AxisStates) -> AxisCommands {
     std::array::from_fn(|i| AxisCommand {
         position_m: states[i].position_m,
         ..Default::default()

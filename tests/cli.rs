@@ -217,3 +217,99 @@ fn kin_refuses_a_pose_where_links_cross() {
     assert!(!out.status.success());
     assert!(stderr.contains("pass through each other"), "{stderr}");
 }
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("sp120-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn config_layers_apply_scenario_then_overlays_then_set_then_flags() {
+    let dir = scratch("layers");
+    let f700 = dir.join("f700.toml");
+    std::fs::write(&f700, "[servo]\nforce_limit_n = 700.0\n").unwrap();
+    let f700s = f700.to_str().unwrap();
+    let value = |args: &[&str], key: &str| -> String {
+        let out = sp120(args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        text.lines()
+            .find(|l| l.starts_with(&format!("{key} = ")))
+            .unwrap_or_else(|| panic!("{key} in\n{text}"))
+            .to_string()
+    };
+    // The scenario sets 800 N; the user's overlay comes after it and wins.
+    let base = ["config", "--scenario", "assets/scenarios/chichi.toml"];
+    assert_eq!(value(&base, "force_limit_n"), "force_limit_n = 800.0");
+    let overlay = [&base[..], &["--config", f700s]].concat();
+    assert_eq!(value(&overlay, "force_limit_n"), "force_limit_n = 700.0");
+    let set = [&overlay[..], &["--set", "servo.force_limit_n=650"]].concat();
+    assert_eq!(value(&set, "force_limit_n"), "force_limit_n = 650.0");
+    // The printed configuration is an overlay that reproduces itself.
+    let printed = dir.join("resolved.toml");
+    std::fs::write(&printed, sp120(&set).stdout).unwrap();
+    let again = [
+        "config",
+        "--no-scenario",
+        "--config",
+        printed.to_str().unwrap(),
+    ];
+    assert_eq!(
+        sp120(&again)
+            .stdout
+            .split(|b| *b == b'\n')
+            .filter(|l| !l.starts_with(b"#"))
+            .collect::<Vec<_>>(),
+        sp120(&set)
+            .stdout
+            .split(|b| *b == b'\n')
+            .filter(|l| !l.starts_with(b"#"))
+            .collect::<Vec<_>>()
+    );
+    // An unknown key in --set is named with its layer.
+    fails_with(
+        &["config", "--set", "servo.force_limit=1"],
+        "--set servo.force_limit=1",
+    );
+    fails_with(
+        &["config", "--set", "servo.force_limit_n"],
+        "section.key=value",
+    );
+}
+
+#[test]
+fn run_summary_carries_the_resolved_configuration_with_the_flags_last() {
+    let dir = scratch("summary");
+    let summary = dir.join("s.json");
+    let out = sp120(&[
+        "run",
+        "--scenario",
+        "assets/scenarios/sinusoid.toml",
+        "--set",
+        "servo.force_limit_n=750",
+        "--set",
+        "run.duration_s=3",
+        "--duration",
+        "1",
+        "--no-record",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(s["config"]["servo"]["force_limit_n"], 750.0);
+    // --duration is a flag, applied after --set.
+    assert_eq!(s["config"]["run"]["duration_s"], 1.0);
+    assert_eq!(s["cycles"], 100);
+}

@@ -2,14 +2,12 @@
 
 mod common;
 
-use std::sync::atomic::AtomicBool;
-
 use common::ideal::IdealBackend;
 use sp120::config::Config;
 use sp120::controller::ControllerKind;
 use sp120::kinematics::SliderVector;
 use sp120::platform::{Platform, AXES};
-use sp120::run::{run_closed_loop, NoObserver, RunSummary};
+use sp120::run::{NoObserver, RunSummary};
 use sp120::scenario::Scenario;
 
 fn scenario(overlay: &str) -> Scenario {
@@ -52,23 +50,12 @@ fn ecam_on_an_ideal_plant_reproduces_the_plan() {
     let s = scenario(MODEL);
     for kind in [ControllerKind::Switching, ControllerKind::Fixed(2)] {
         let start = s.plan.sliders_at(0);
-        let mut b = IdealBackend::new(
+        let b = IdealBackend::new(
             &s.platform,
             s.plan.period_s(),
             std::array::from_fn(|i| start[i]),
         );
-        let mut c = s.controller(kind).unwrap();
-        let r = run_closed_loop(
-            &s.platform,
-            &s.config.kinematics,
-            &s.plan,
-            &mut b,
-            c.as_mut(),
-            &mut NoObserver,
-            &AtomicBool::new(false),
-        )
-        .unwrap()
-        .summary;
+        let r = common::run_bare(&s, kind, Box::new(b), &mut NoObserver).summary;
         assert!(
             r.max_time_index_lag_s < 1e-9,
             "{kind:?} lag {}",
@@ -232,7 +219,10 @@ fn controller_lists_expand_fixed_all_and_name_a_bad_entry() {
 struct Indices(Vec<f64>);
 
 impl sp120::run::RunObserver for Indices {
-    fn on_cycle(&mut self, f: &sp120::run::CycleFrame<'_>) -> Result<(), String> {
+    fn on_cycle(
+        &mut self,
+        f: &sp120::run::CycleFrame<'_>,
+    ) -> Result<(), sp120::run::ObserverError> {
         self.0.push(f.report.time_index_s);
         Ok(())
     }
@@ -246,19 +236,13 @@ fn the_index_rate_changes_by_at_most_its_step_and_the_jitter_goes_with_it() {
         let s = scenario(&format!(
             "{base}[controller]\nkind = \"switching\"\nmax_index_rate_step = {step}\n"
         ));
-        let mut b = s.backend().unwrap();
-        let mut c = s.controller(ControllerKind::Switching).unwrap();
         let mut obs = Indices(Vec::new());
-        let out = run_closed_loop(
-            &s.platform,
-            &s.config.kinematics,
-            &s.plan,
-            b.as_mut(),
-            c.as_mut(),
+        let out = common::run_bare(
+            &s,
+            ControllerKind::Switching,
+            s.backend().unwrap(),
             &mut obs,
-            &AtomicBool::new(false),
-        )
-        .unwrap();
+        );
         let t = s.plan.period_s();
         // The first cycle starts from rate 1 at index 0.
         let mut idx = vec![0.0];

@@ -8,10 +8,10 @@ mod common;
 
 use std::process::Command;
 
+use sp120::baseline::{measure, Baseline, BaselineRun};
 use sp120::config::Config;
 use sp120::controller::ControllerKind;
 use sp120::platform::Platform;
-use sp120::run::RunSummary;
 use sp120::scenario::Scenario;
 
 const CHICHI: &str = include_str!("../assets/scenarios/chichi.toml");
@@ -22,15 +22,6 @@ fn chichi() -> Scenario {
         .expect("config");
     let platform = Platform::shipped(&config.platform).expect("platform");
     Scenario::build(config, platform).expect("scenario")
-}
-
-fn run(s: &Scenario, kind: ControllerKind) -> RunSummary {
-    common::run_summary(s, kind)
-}
-
-fn rms(s: &RunSummary) -> [f64; 3] {
-    let a = s.rms_attitude_error_rad;
-    [a.roll, a.pitch, a.yaw]
 }
 
 #[test]
@@ -49,42 +40,6 @@ fn the_paper_picks_piecewise_linear_for_chichi_at_100_hz() {
     // Pure translation: the plan has no attitude at all.
     for k in 0..s.plan.len() {
         assert_eq!(s.plan.motion(k).pose.angles.to_array(), [0.0; 3]);
-    }
-}
-
-#[test]
-fn master_switching_lowers_the_attitude_error_against_fixed_master() {
-    // The default scenario in full, on the default (rapier) plant: on the model plant, whose
-    // links are massless, switching loses to the fixed master on pitch and yaw in the 45 s cut.
-    let config = Config::from_overlay_texts(&[("chichi.toml", CHICHI)]).unwrap();
-    let platform = Platform::shipped(&config.platform).unwrap();
-    let s = Scenario::build(config, platform).unwrap();
-    assert_eq!(s.config.plant.kind, sp120::plant::PlantKind::Rapier);
-    let switching = run(&s, ControllerKind::Switching);
-    let fixed = run(
-        &s,
-        ControllerKind::Fixed(s.config.controller.fixed_master - 1),
-    );
-    let independent = run(&s, ControllerKind::Independent);
-    let ratio: Vec<f64> = (0..3)
-        .map(|c| rms(&switching)[c] / rms(&fixed)[c])
-        .collect();
-    println!(
-        "switching {:?} fixed {:?} independent {:?} ratios {ratio:?} (paper 0.49, 0.58, 0.35)",
-        rms(&switching),
-        rms(&fixed),
-        rms(&independent)
-    );
-    assert!(
-        switching.saturated_fraction > 0.0,
-        "the scenario must saturate"
-    );
-    for (c, r) in ratio.iter().enumerate() {
-        assert!(*r < 1.0, "component {c}: switching/fixed = {r}");
-    }
-    // The other baseline the paper did not run: on this plant independent tracking is worse.
-    for c in 0..3 {
-        assert!(rms(&switching)[c] < rms(&independent)[c]);
     }
 }
 
@@ -126,7 +81,10 @@ fn regress_passes_on_its_own_baseline_and_names_a_regressed_metric() {
         String::from_utf8_lossy(&out.stderr)
     );
     // Deterministic: the rerun reproduces every metric to the last digit.
-    assert!(String::from_utf8_lossy(&out.stdout).contains("+0.00 %"));
+    let table = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<&str> = table.lines().filter(|l| l.contains(" | RMS ")).collect();
+    assert_eq!(rows.len(), 6, "{table}");
+    assert!(rows.iter().all(|r| r.ends_with("| +0.00 % |")), "{table}");
     // Pretend the baseline was 10 % better on switching's pitch: now it is a regression.
     let mut b: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&baseline).unwrap()).unwrap();
@@ -141,20 +99,79 @@ fn regress_passes_on_its_own_baseline_and_names_a_regressed_metric() {
 }
 
 #[test]
-fn the_committed_chichi_baseline_still_holds() {
+fn the_committed_chichi_baseline_holds_and_so_do_the_claims_it_was_written_for() {
     // The user's regression test of attitude error: the full 90 s experiment on the default
-    // (rapier) plant, every controller, against tests/baselines/chichi.json at 5 %.
-    let out = Command::new(env!("CARGO_BIN_EXE_sp120"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(["regress", "--baseline", "tests/baselines/chichi.json"])
-        .output()
+    // (rapier) plant, every controller of tests/baselines/chichi.json, measured once; the
+    // baseline must hold at 5 % and the paper's claim is asserted on the same runs.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/baselines/chichi.json");
+    let baseline = Baseline::read(&path).expect("baseline");
+    let config = baseline
+        .sources(sp120::config::ConfigSources::new())
+        .unwrap()
+        .resolve()
         .unwrap();
+    let platform = Platform::shipped(&config.platform).unwrap();
+    let s = Scenario::build(config, platform).unwrap();
+    assert_eq!(s.config.plant.kind, sp120::plant::PlantKind::Rapier);
+    let kinds = baseline.controllers(&path).unwrap();
+    let reports = measure(&s, &kinds).expect("every baseline run completes");
+    let now: Vec<BaselineRun> = kinds
+        .iter()
+        .zip(&reports)
+        .map(|(&k, r)| BaselineRun::of(k, r))
+        .collect();
+    let regressed: Vec<_> = baseline
+        .compare(&now, 0.05)
+        .into_iter()
+        .filter(|c| c.regressed)
+        .collect();
+    assert!(regressed.is_empty(), "{regressed:#?}");
+
+    let row = |label: &str| {
+        now.iter()
+            .find(|r| r.controller == label)
+            .unwrap_or_else(|| panic!("{label} in the baseline"))
+    };
+    let (switching, independent) = (row("switching"), row("independent"));
+    let fixed = row(&format!("fixed:{}", s.config.controller.fixed_master));
+    let ratio: Vec<f64> = (0..3)
+        .map(|c| switching.rms_attitude_error_rad[c] / fixed.rms_attitude_error_rad[c])
+        .collect();
+    println!("switching / configured fixed master {ratio:?} (paper 0.49, 0.58, 0.35)");
     assert!(
-        out.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
+        switching.saturated_fraction > 0.0,
+        "the scenario must saturate"
     );
+    // The claim against the configured fixed master, and the baseline the paper did not run.
+    for (c, r) in ratio.iter().enumerate() {
+        assert!(*r < 1.0, "component {c}: switching/fixed = {r}");
+        assert!(switching.rms_attitude_error_rad[c] < independent.rms_attitude_error_rad[c]);
+    }
+}
+
+#[test]
+fn a_rerun_reproduces_every_metric_of_every_controller() {
+    // Determinism on the 45 s cut: every field of every summary, bar the wall-clock timing.
+    let s = chichi();
+    let kinds = [
+        ControllerKind::Switching,
+        ControllerKind::Fixed(3),
+        ControllerKind::Governed,
+    ];
+    let untimed = |r: &sp120::session::RunReport| {
+        let mut summary = r.summary.clone();
+        summary.controller_cycle_ns = Default::default();
+        (
+            summary,
+            r.supervisor.clone().map(|mut v| {
+                v.timing = None;
+                v
+            }),
+        )
+    };
+    let first: Vec<_> = measure(&s, &kinds).unwrap().iter().map(untimed).collect();
+    let again: Vec<_> = measure(&s, &kinds).unwrap().iter().map(untimed).collect();
+    assert_eq!(first, again);
 }
 
 #[test]

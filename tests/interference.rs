@@ -84,3 +84,59 @@ fn poses_the_planner_refuses_are_poses_where_links_cross() {
     let c = link_clearance(&p, &home);
     assert!(c.distance_m > 0.05, "{c:?}");
 }
+
+/// A motion that holds `pose` still after `t_cross_s`, and home before it.
+struct StepTo {
+    home: sp120::kinematics::Pose,
+    pose: sp120::kinematics::Pose,
+    t_cross_s: f64,
+}
+
+impl sp120::motion::MotionSource for StepTo {
+    fn duration_s(&self) -> f64 {
+        1.0
+    }
+
+    fn sample(&self, t_s: f64) -> sp120::loads::CockpitMotion {
+        let pose = if t_s < self.t_cross_s {
+            self.home
+        } else {
+            self.pose
+        };
+        sp120::loads::CockpitMotion::at_rest(pose)
+    }
+}
+
+#[test]
+fn the_planner_refuses_crossing_links_for_any_motion_source_and_names_them_and_the_time() {
+    let (_, p) = shipped();
+    let mut rng = Rng::new(5);
+    let (pose, clearance) = (0..20000)
+        .find_map(|_| {
+            let pose = rng.pose_near(&p.cockpit.home, [0.3, 0.3, 0.15, 0.3, 0.3, 0.4]);
+            let ik = inverse(&p, &pose).ok()?;
+            let c = link_clearance(&p, &ik);
+            (c.distance_m < -0.01).then_some((pose, c))
+        })
+        .expect("a crossing pose");
+    let source = StepTo {
+        home: p.cockpit.home,
+        pose,
+        t_cross_s: 0.5,
+    };
+    let e = sp120::plan::Plan::build(&p, &source, 0.01, 1.0).unwrap_err();
+    let text = format!("{e}: {}", std::error::Error::source(&e).unwrap());
+    let (a, b) = (clearance.links.0 + 1, clearance.links.1 + 1);
+    assert!(text.contains("t = 0.500 s"), "{text}");
+    assert!(
+        text.contains(&format!("links {a} and {b} pass through each other")),
+        "{text}"
+    );
+    // The same motion without the crossing pose plans.
+    let safe = StepTo {
+        home: p.cockpit.home,
+        pose: p.cockpit.home,
+        t_cross_s: 0.5,
+    };
+    assert!(sp120::plan::Plan::build(&p, &safe, 0.01, 1.0).is_ok());
+}

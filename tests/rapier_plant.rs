@@ -4,16 +4,15 @@
 
 mod common;
 
-use std::sync::atomic::AtomicBool;
-
 use common::{shipped, Rng};
-use sp120::backend::{AxisCommand, AxisStates, ServoBackend};
+use sp120::axis::{AxisCommand, AxisStates};
+use sp120::backend::ServoBackend;
 use sp120::config::Config;
 use sp120::kinematics::{inverse, InverseJacobian, Pose, SliderVector};
 use sp120::loads::{link_loads, CockpitMotion};
 use sp120::plant::RapierPlant;
 use sp120::platform::Platform;
-use sp120::run::{run_closed_loop, CycleFrame, NoObserver, RunObserver, RunSummary};
+use sp120::run::{CycleFrame, NoObserver, RunObserver, RunSummary};
 use sp120::scenario::Scenario;
 
 /// tau = J^T F for the cockpit plus the sliders' and the links' terms, for a cockpit motion.
@@ -28,20 +27,9 @@ fn scenario(overlay: &str) -> Scenario {
 }
 
 fn run(s: &Scenario, observer: &mut dyn RunObserver) -> RunSummary {
-    let mut backend = s.backend().unwrap();
+    let backend = s.backend().unwrap();
     assert_eq!(backend.name(), "rapier");
-    let mut ctrl = s.controller(s.controller).unwrap();
-    run_closed_loop(
-        &s.platform,
-        &s.config.kinematics,
-        &s.plan,
-        backend.as_mut(),
-        ctrl.as_mut(),
-        observer,
-        &AtomicBool::new(false),
-    )
-    .unwrap()
-    .summary
+    common::run_bare(s, s.controller, backend, observer).summary
 }
 
 #[test]
@@ -211,7 +199,7 @@ struct Forces {
 }
 
 impl RunObserver for Forces {
-    fn on_cycle(&mut self, f: &CycleFrame<'_>) -> Result<(), String> {
+    fn on_cycle(&mut self, f: &CycleFrame<'_>) -> Result<(), sp120::run::ObserverError> {
         let s: &AxisStates = f.states;
         self.read.push(SliderVector::from_fn(|i, _| s[i].force_n));
         self.saturated

@@ -6,9 +6,8 @@ use std::process::Command;
 use std::sync::atomic::AtomicBool;
 
 use sp120::config::Config;
-use sp120::platform::{Platform, AXES, SHIPPED_URDF};
+use sp120::platform::{Platform, AXES};
 use sp120::recording::{self, schema, RecorderOptions, RunEnd, Scene, Session, SinkOptions};
-use sp120::run::run_closed_loop;
 use sp120::scenario::Scenario;
 
 fn scratch(name: &str) -> PathBuf {
@@ -38,15 +37,13 @@ fn a_short_run_decodes_with_every_entity_cycle_and_switch() {
     };
     let session = Session::open(&sinks, "test").unwrap();
     recording::blueprint::send(session.stream()).unwrap();
-    let scene = Scene::from_urdf(&sc.platform, SHIPPED_URDF, "shipped").unwrap();
+    let scene = Scene::from_platform(&sc.platform).unwrap();
     scene.log(session.stream(), &sc.platform, "# test").unwrap();
     let mut recorder = recording::Recorder::new(
         session.stream().clone(),
         &sc.platform,
         scene,
         sc.force_limits_n(),
-        sc.plan.period_s(),
-        sc.plan.end_s(),
         // A batch size that does not divide the cycle count, so the last partial batch counts.
         RecorderOptions {
             batch_cycles: 37,
@@ -54,14 +51,11 @@ fn a_short_run_decodes_with_every_entity_cycle_and_switch() {
         },
     )
     .unwrap();
-    let mut ctrl = sc.controller(sc.controller).unwrap();
-    let mut backend = sc.backend().unwrap();
-    let out = run_closed_loop(
-        &sc.platform,
-        &sc.config.kinematics,
-        &sc.plan,
-        backend.as_mut(),
-        ctrl.as_mut(),
+    let out = sp120::session::run_on(
+        &sc,
+        sc.controller,
+        sc.backend().unwrap(),
+        sp120::session::Supervision::Off,
         &mut recorder,
         &AtomicBool::new(false),
     )
@@ -220,8 +214,22 @@ fn sigint_ends_the_run_and_leaves_a_valid_recording() {
         .unwrap();
     // The temporary file appears once the recording is open, after the handler is installed.
     let started = std::time::Instant::now();
-    let tmp = dir.join(format!(".interrupted.rrd.{}.tmp", child.id()));
-    while !tmp.exists() {
+    let prefix = format!(".interrupted.rrd.{}-", child.id());
+    let temporary = || {
+        std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| {
+                p.file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .starts_with(&prefix)
+            })
+    };
+    let tmp = loop {
+        if let Some(tmp) = temporary() {
+            break tmp;
+        }
         assert!(
             started.elapsed().as_secs() < 120,
             "the run never started recording"
@@ -230,7 +238,7 @@ fn sigint_ends_the_run_and_leaves_a_valid_recording() {
             panic!("sp120 exited early: {status}");
         }
         std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    };
     std::thread::sleep(std::time::Duration::from_millis(500));
     let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])

@@ -9,11 +9,10 @@ use std::sync::atomic::AtomicBool;
 
 use common::ideal::IdealBackend;
 use common::{shipped, Rng};
+use sp120::axis::{AxisCommand, AxisCommands, AxisStates};
 use sp120::backend::drives::DriveDescription;
 use sp120::backend::emulated::{emulated_drives, EmulatedDrives};
-use sp120::backend::{
-    AxisCommand, AxisCommands, AxisStates, BackendError, Lifecycle, ServoBackend,
-};
+use sp120::backend::{BackendError, Lifecycle, ServoBackend};
 use sp120::cia402::{DriveState, InjectedFault};
 use sp120::kinematics::inverse;
 use sp120::platform::{Platform, AXES};
@@ -432,7 +431,10 @@ struct StopAt<'a> {
 }
 
 impl sp120::run::RunObserver for StopAt<'_> {
-    fn on_cycle(&mut self, f: &sp120::run::CycleFrame<'_>) -> Result<(), String> {
+    fn on_cycle(
+        &mut self,
+        f: &sp120::run::CycleFrame<'_>,
+    ) -> Result<(), sp120::run::ObserverError> {
         self.last_commands
             .push(std::array::from_fn(|i| f.commands[i].position_m));
         if f.cycle == self.cycle {
@@ -463,27 +465,24 @@ fn the_stop_flag_brings_every_axis_to_rest_within_the_limits_then_parks_home() {
         }),
         log: log.clone(),
     };
-    let mut b = s.supervised(Box::new(inner)).unwrap();
-    let mut c = s.controller(s.controller).unwrap();
     let flag = AtomicBool::new(false);
     let mut obs = StopAt {
         cycle: 500,
         flag: &flag,
         last_commands: Vec::new(),
     };
-    let out = sp120::run::run_closed_loop(
-        &s.platform,
-        &s.config.kinematics,
-        &s.plan,
-        &mut b,
-        c.as_mut(),
+    let out = sp120::session::run_on(
+        &s,
+        s.controller,
+        Box::new(inner),
+        sp120::session::Supervision::On,
         &mut obs,
         &flag,
     )
     .unwrap();
     assert!(out.summary.stopped_early);
     assert_eq!(out.summary.cycles, 501);
-    let r = b.report();
+    let r = out.supervisor.expect("supervised");
     assert!(r.trip.is_none(), "{:?}", r.trip);
     // Moving at 5 s, so the stop takes several cycles; parking follows.
     assert!(r.stop_cycles > 2, "stop {} cycles", r.stop_cycles);
@@ -500,7 +499,8 @@ fn the_stop_flag_brings_every_axis_to_rest_within_the_limits_then_parks_home() {
         sent.len() as u64,
         controlled as u64 + r.stop_cycles + r.park_cycles
     );
-    let lim = b.limits().clone();
+    let lim = sp120::supervisor::Limits::new(&s.platform, &s.config.supervisor, s.plan.period_s())
+        .unwrap();
     let t = s.plan.period_s();
     for w in sent[controlled - 2..].windows(3) {
         for i in 0..AXES {

@@ -8,9 +8,10 @@
 
 use super::drives::DriveDescription;
 use super::{
-    check_commands, AxisCommands, AxisFlags, AxisState, AxisStates, BackendError, CycleHealth,
-    CycleTiming, Lifecycle, LifecycleMachine, ServoBackend,
+    check_commands, BackendError, CycleHealth, CycleTiming, Lifecycle, LifecycleMachine,
+    ServoBackend,
 };
+use crate::axis::{AxisCommands, AxisFlags, AxisState, AxisStates};
 use crate::cia402::{objects, AxisDriver, DriveState, Inputs, Outputs, PdoMapping, Target};
 use crate::platform::{Platform, AXES};
 

@@ -3,8 +3,8 @@
 //!
 //! A [`ServoBackend`] has a lifecycle (configure, enable, disable, fault and reset), `read`s the
 //! six axis states and `write`s the six position setpoints (with their CSP feed-forward
-//! offsets) once per control period. The controller only ever sees [`AxisState`] and
-//! [`AxisCommand`]: it never knows whether a simulated plant or a real drive is behind them.
+//! offsets) once per control period. The controller only ever sees [`AxisState`](crate::axis::AxisState) and
+//! [`AxisCommand`](crate::axis::AxisCommand): it never knows whether a simulated plant or a real drive is behind them.
 //!
 //! One control cycle is `read` -> controller -> `write`; a simulated backend advances its plant
 //! by one period inside `write`, hardware exchanges process data at the period.
@@ -20,41 +20,9 @@ pub use lifecycle::{Lifecycle, LifecycleMachine};
 
 use std::sync::atomic::AtomicBool;
 
+use crate::axis::{AxisCommands, AxisStates};
 use crate::kinematics::Pose;
 use crate::platform::AXES;
-pub use crate::servo::AxisCommand;
-
-/// The six axis commands of one cycle.
-pub type AxisCommands = [AxisCommand; AXES];
-
-/// Status flags of one axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct AxisFlags {
-    /// The slider is at or past a limit switch.
-    pub at_limit: bool,
-    /// The drive delivered its force (current) limit during the last period.
-    pub force_saturated: bool,
-    /// The drive's command input was at its range limit during the last period.
-    pub command_saturated: bool,
-    /// The drive reports a fault.
-    pub fault: bool,
-}
-
-/// The measured state of one axis.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct AxisState {
-    /// Slider position along its rail (m).
-    pub position_m: f64,
-    /// Slider velocity (m/s).
-    pub velocity_m_s: f64,
-    /// The force the actuator applied along +y_k during the last period (N), the "load".
-    pub force_n: f64,
-    /// Status flags.
-    pub flags: AxisFlags,
-}
-
-/// The six axis states of one cycle.
-pub type AxisStates = [AxisState; AXES];
 
 /// What a simulator knows beyond the axis states: ground truth for metrics and the recording.
 #[derive(Debug, Clone, PartialEq, Default)]

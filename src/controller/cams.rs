@@ -1,11 +1,11 @@
 //! The six axes' cam profiles over a window of the plan that follows the time index.
 
-use crate::backend::AxisCommands;
+use crate::axis::AxisCommand;
+use crate::axis::AxisCommands;
 use crate::cam::{CamMethod, CamProfile, CamWindow, Profile};
 use crate::kinematics::SliderVector;
 use crate::plan::Plan;
 use crate::platform::AXES;
-use crate::servo::AxisCommand;
 
 use super::ControllerError;
 

@@ -11,7 +11,7 @@ use super::cams::CamSet;
 use super::master::MasterSelector;
 use super::predict::{normalised, LoadPredictor};
 use super::{Controller, ControllerError, ControllerKind, CycleReport, VelocityEstimate};
-use crate::backend::{AxisCommands, AxisStates};
+use crate::axis::{AxisCommands, AxisStates};
 use crate::cam::{
     predict_master_position_m, solve_time_index, CamMethod, SolveOptions, TimeIndexQuery,
 };

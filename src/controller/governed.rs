@@ -15,14 +15,14 @@ use serde::Deserialize;
 use super::cams::CamSet;
 use super::predict::LoadPredictor;
 use super::{Controller, ControllerError, CycleReport};
-use crate::backend::{AxisCommands, AxisStates};
+use crate::axis::{AxisCommands, AxisStates};
 use crate::cam::CamMethod;
-use crate::config::{positive, ConfigError};
 use crate::kinematics::SliderVector;
 use crate::platform::AXES;
+use crate::settings::{positive, InvalidSetting};
 
 /// The `[controller.governor]` section.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GovernorSettings {
     /// Loads are kept within this share of each axis's force limit.
@@ -41,8 +41,8 @@ pub struct GovernorSettings {
 
 impl GovernorSettings {
     /// Range checks.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let bad = |key: &str, reason: &str| ConfigError::Invalid {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        let bad = |key: &str, reason: &str| InvalidSetting {
             key: format!("controller.governor.{key}"),
             reason: reason.into(),
         };

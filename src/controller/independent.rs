@@ -3,9 +3,9 @@
 
 use super::predict::LoadPredictor;
 use super::{Controller, ControllerError, CycleReport};
-use crate::backend::{AxisCommands, AxisStates};
+use crate::axis::AxisCommand;
+use crate::axis::{AxisCommands, AxisStates};
 use crate::platform::AXES;
-use crate::servo::AxisCommand;
 
 /// The independent controller.
 #[derive(Debug, Clone)]

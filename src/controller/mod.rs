@@ -20,16 +20,16 @@ pub use independent::IndependentController;
 pub use master::{MasterSelector, MasterSwitch};
 pub use predict::LoadPredictor;
 
-use crate::backend::{AxisCommands, AxisStates};
+use crate::axis::{AxisCommands, AxisStates};
 use crate::cam::{CamError, CamMethodSetting, SolveOptions, SolveOutcome};
-use crate::config::{positive, ConfigError};
 use crate::kinematics::{KinematicsError, SliderVector};
 use crate::platform::AXES;
+use crate::settings::{positive, InvalidSetting};
 
 #[allow(unused_imports)]
-use crate::backend::AxisState;
+use crate::axis::AxisCommand;
 #[allow(unused_imports)]
-use crate::servo::AxisCommand;
+use crate::axis::AxisState;
 
 /// Which controller runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -49,8 +49,8 @@ pub enum ControllerKind {
 impl ControllerKind {
     /// Parses `switching`, `fixed`, `fixed:i` (i = 1..6, the axis numbering of the paper) or
     /// `independent`; `fixed` alone uses `default_fixed` (1-based).
-    pub fn parse(text: &str, default_fixed: usize) -> Result<Self, ConfigError> {
-        let bad = |reason: String| ConfigError::Invalid {
+    pub fn parse(text: &str, default_fixed: usize) -> Result<Self, InvalidSetting> {
+        let bad = |reason: String| InvalidSetting {
             key: "controller.kind".into(),
             reason,
         };
@@ -82,7 +82,7 @@ impl ControllerKind {
 
     /// A comma-separated list of [`Self::parse`] names, where `fixed:all` stands for the six
     /// fixed masters `fixed:1` to `fixed:6`.
-    pub fn parse_list(text: &str, default_fixed: usize) -> Result<Vec<Self>, ConfigError> {
+    pub fn parse_list(text: &str, default_fixed: usize) -> Result<Vec<Self>, InvalidSetting> {
         let mut kinds = Vec::new();
         for name in text.split(',') {
             if name.trim() == "fixed:all" {
@@ -127,7 +127,7 @@ pub enum LoadModel {
 }
 
 /// The `[controller]` section.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSettings {
     /// `switching`, `fixed`, `fixed:i` or `independent`.
@@ -163,9 +163,9 @@ pub struct ControllerSettings {
 
 impl ControllerSettings {
     /// Range checks, and the controller kind parsed.
-    pub fn validate(&self) -> Result<ControllerKind, ConfigError> {
+    pub fn validate(&self) -> Result<ControllerKind, InvalidSetting> {
         if !(2..=64).contains(&self.window_points) {
-            return Err(ConfigError::Invalid {
+            return Err(InvalidSetting {
                 key: "controller.window_points".into(),
                 reason: format!("{} is not in 2..=64", self.window_points),
             });
@@ -176,7 +176,7 @@ impl ControllerSettings {
             false,
         )?;
         if self.auto_power_fraction > 1.0 {
-            return Err(ConfigError::Invalid {
+            return Err(InvalidSetting {
                 key: "controller.auto_power_fraction".into(),
                 reason: "must be at most 1".into(),
             });
@@ -194,12 +194,10 @@ impl ControllerSettings {
             self.max_index_rate_step,
             true,
         )?;
-        self.time_index
-            .validate()
-            .map_err(|e| ConfigError::Invalid {
-                key: "controller.time_index".into(),
-                reason: e.to_string(),
-            })?;
+        self.time_index.validate().map_err(|e| InvalidSetting {
+            key: "controller.time_index".into(),
+            reason: e.to_string(),
+        })?;
         self.governor.validate()?;
         ControllerKind::parse(&self.kind, self.fixed_master)
     }

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use super::{ControllerError, LoadModel};
-use crate::config::KinematicsSettings;
+use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{
     inverse_unchecked, InverseJacobian, InverseSolution, Jacobian, SliderVector,
 };

@@ -8,7 +8,7 @@
 use nalgebra::{Matrix6, Vector3};
 
 use super::{inverse_unchecked, InverseJacobian, KinematicsError, Pose, SliderVector};
-use crate::config::KinematicsSettings;
+use crate::kinematics::KinematicsSettings;
 use crate::platform::Platform;
 
 /// The result of forward kinematics.

@@ -10,7 +10,7 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::InverseSolution;
+use super::{InverseSolution, KinematicsError};
 use crate::platform::{Platform, AXES};
 
 /// The smallest link-to-link clearance of a pose and the links it is between.
@@ -38,6 +38,19 @@ pub fn link_segments(
         let m = platform.link_joint_margin_m.min(0.5 * d.norm());
         (lower + u * m, upper - u * m)
     })
+}
+
+/// Refuses a pose whose links pass through each other.
+pub fn check_links(platform: &Platform, ik: &InverseSolution) -> Result<(), KinematicsError> {
+    let c = link_clearance(platform, ik);
+    if c.distance_m < 0.0 {
+        return Err(KinematicsError::LinksCross {
+            first: c.links.0 + 1,
+            second: c.links.1 + 1,
+            clearance_m: c.distance_m,
+        });
+    }
+    Ok(())
 }
 
 /// The smallest link-to-link clearance at the pose of `ik`.

@@ -7,77 +7,57 @@
 //! - [`forward`]: the cockpit pose for measured slider positions, by Newton-Raphson on the
 //!   inverse kinematics.
 
-mod euler;
 mod forward;
 pub mod interference;
 mod inverse;
 mod jacobian;
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
+use serde::Deserialize;
 
-pub use euler::{angles_from_rotation, EulerAngles};
+use crate::settings::{invalid, positive, InvalidSetting};
+use nalgebra::Vector6;
+
+pub use crate::pose::{angles_from_rotation, EulerAngles, Pose};
 pub use forward::{forward, ForwardSolution};
 pub use inverse::{
     check_limits, inverse, inverse_unchecked, slider_rates_and_accels, InverseSolution,
 };
 pub use jacobian::{InverseJacobian, Jacobian};
 
+/// Numerical settings of the kinematics.
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct KinematicsSettings {
+    /// Forward kinematics stops when every slider residual is below this (m).
+    pub fk_tolerance_m: f64,
+    /// Forward kinematics gives up after this many Newton-Raphson iterations.
+    pub fk_max_iterations: usize,
+    /// A pose whose inverse Jacobian has a larger 2-norm condition number is reported as
+    /// near-singular instead of being inverted.
+    pub max_condition_number: f64,
+}
+
+impl KinematicsSettings {
+    /// Range checks, naming the dotted key of the first bad value.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        positive("kinematics.fk_tolerance_m", self.fk_tolerance_m, false)?;
+        positive(
+            "kinematics.max_condition_number",
+            self.max_condition_number,
+            false,
+        )?;
+        if self.fk_max_iterations == 0 {
+            return Err(invalid(
+                "kinematics.fk_max_iterations",
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Six slider positions (m), rates (m/s) or forces (N), in the paper's axis order.
 pub type SliderVector = Vector6<f64>;
-
-/// A cockpit pose: the position of G in the base frame and the paper's Euler angles.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct Pose {
-    /// Position of the cockpit's mass centre G in the base frame (m).
-    pub position_base: Vector3<f64>,
-    /// Attitude of the cockpit frame relative to the base frame (rad).
-    pub angles: EulerAngles,
-}
-
-impl Pose {
-    /// From `[X_G, Y_G, Z_G, roll, pitch, yaw]` (m, rad), the paper's X.
-    pub fn from_array(x: [f64; 6]) -> Self {
-        Self {
-            position_base: Vector3::new(x[0], x[1], x[2]),
-            angles: EulerAngles::from_array([x[3], x[4], x[5]]),
-        }
-    }
-
-    /// As `[X_G, Y_G, Z_G, roll, pitch, yaw]`.
-    pub fn to_array(&self) -> [f64; 6] {
-        let a = self.angles;
-        let p = self.position_base;
-        [p.x, p.y, p.z, a.roll, a.pitch, a.yaw]
-    }
-
-    /// As the paper's 6-vector X.
-    pub fn to_vector(&self) -> Vector6<f64> {
-        Vector6::from(self.to_array())
-    }
-
-    /// Whether every component is finite.
-    pub fn is_finite(&self) -> bool {
-        self.to_array().iter().all(|v| v.is_finite())
-    }
-
-    /// The rigid transform from the cockpit frame to the base frame.
-    pub fn to_isometry(&self) -> Isometry3<f64> {
-        let r = nalgebra::Rotation3::from_matrix_unchecked(self.angles.rotation());
-        Isometry3::from_parts(
-            Translation3::from(self.position_base),
-            UnitQuaternion::from_rotation_matrix(&r),
-        )
-    }
-
-    /// From a rigid transform, or `None` at the Euler singularity.
-    pub fn from_isometry(iso: &Isometry3<f64>) -> Option<Self> {
-        let r = iso.rotation.to_rotation_matrix();
-        Some(Self {
-            position_base: iso.translation.vector,
-            angles: angles_from_rotation(r.matrix())?,
-        })
-    }
-}
 
 /// Errors of the kinematics. Each names the axis (slider, 1-based) or the quantity at fault.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -137,6 +117,17 @@ pub enum KinematicsError {
         condition_number: f64,
         /// The configured limit.
         limit: f64,
+    },
+    /// Two links would pass through each other: the inverse kinematics solves each link on its
+    /// own, so it admits such poses.
+    #[error("links {first} and {second} pass through each other (clearance {clearance_m:.4} m)")]
+    LinksCross {
+        /// The first link (1-based).
+        first: usize,
+        /// The second link (1-based).
+        second: usize,
+        /// Their capsules' surface distance (m), negative.
+        clearance_m: f64,
     },
     /// Forward kinematics did not converge.
     #[error("forward kinematics did not converge in {iterations} iterations (residual {residual_m:.3e} m)")]

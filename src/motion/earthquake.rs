@@ -25,7 +25,7 @@ use crate::platform::Platform;
 use crate::signal::Interpolation;
 
 /// The `[motion.ground_motion]` section.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GroundMotionSettings {
     /// The record component for the platform's X axis (CSV `time_s,accel_g` or PEER `.AT2`;

@@ -134,7 +134,7 @@ pub fn read_record(path: &Path) -> Result<GroundMotionRecord, GroundMotionError>
 
 /// Which record file drives which platform axis; an absent axis is held at
 /// zero.
-#[derive(Debug, Clone, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ComponentPaths {
     /// Record for platform X.

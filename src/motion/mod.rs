@@ -43,7 +43,7 @@ pub enum SourceKind {
 }
 
 /// The `[motion.pose_csv]` section.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PoseCsvSettings {
     /// The CSV file, relative to the working directory.
@@ -51,7 +51,7 @@ pub struct PoseCsvSettings {
 }
 
 /// The `[motion]` section.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MotionSettings {
     /// The source to use.

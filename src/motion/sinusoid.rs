@@ -32,7 +32,7 @@ impl PoseAxis {
 }
 
 /// One sinusoid `amplitude * sin(2 pi f t + phase)` on one pose component.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SinusoidComponent {
     /// The pose component it moves.
@@ -46,7 +46,7 @@ pub struct SinusoidComponent {
 }
 
 /// The `[motion.sinusoid]` section.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SinusoidSettings {
     /// How long the motion lasts (s).

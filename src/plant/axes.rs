@@ -2,13 +2,11 @@
 //! lifecycle, the setpoints held since the last write, the last sampled state and the strokes.
 //! The plants differ only in how they advance one control period.
 
-use crate::backend::{
-    check_commands, AxisCommands, AxisFlags, AxisState, AxisStates, BackendError, Lifecycle,
-    LifecycleMachine,
-};
+use crate::axis::AxisCommand;
+use crate::axis::{AxisCommands, AxisFlags, AxisState, AxisStates};
+use crate::backend::{check_commands, BackendError, Lifecycle, LifecycleMachine};
 use crate::kinematics::SliderVector;
 use crate::platform::{Platform, AXES};
-use crate::servo::AxisCommand;
 
 /// The six axes of a simulated plant.
 #[derive(Debug, Clone)]

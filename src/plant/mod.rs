@@ -24,7 +24,7 @@ pub enum PlantKind {
 }
 
 /// The `[plant]` section.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSettings {
     /// The plant to simulate.

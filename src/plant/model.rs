@@ -18,19 +18,20 @@ use nalgebra::{Matrix6, Vector3};
 use serde::Deserialize;
 
 use super::axes::AxisBank;
-use crate::backend::{
-    AxisCommands, AxisFlags, AxisStates, BackendError, Lifecycle, PlantTruth, ServoBackend,
-};
-use crate::config::{positive, ConfigError, KinematicsSettings};
+use crate::axis::AxisCommand;
+use crate::axis::{AxisCommands, AxisFlags, AxisStates};
+use crate::backend::{BackendError, Lifecycle, PlantTruth, ServoBackend};
+use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{
     forward, inverse, inverse_unchecked, slider_rates_and_accels, InverseJacobian, Pose,
     SliderVector,
 };
 use crate::platform::{Platform, AXES};
-use crate::servo::{AxisCommand, ServoLaw, ServoParams};
+use crate::servo::{ServoLaw, ServoParams};
+use crate::settings::{positive, InvalidSetting};
 
 /// Settings of the model plant (`[plant.model]`).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ModelPlantSettings {
     /// Integration step (s); the control period must be a whole number of steps.
@@ -41,7 +42,7 @@ pub struct ModelPlantSettings {
 
 impl ModelPlantSettings {
     /// Range checks.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
         positive("plant.model.step_s", self.step_s, false)?;
         positive(
             "plant.model.rail_damping_n_s_per_m",

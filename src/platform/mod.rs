@@ -11,12 +11,41 @@
 
 mod urdf;
 
+use serde::Deserialize;
+
+use crate::settings::{invalid, positive, InvalidSetting};
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
 pub use urdf::UrdfError;
 
-use crate::config::PlatformSettings;
-use crate::kinematics::Pose;
+use crate::pose::Pose;
+
+/// Platform-level settings that the URDF cannot hold.
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlatformSettings {
+    /// Gravity in the base frame (m/s^2).
+    pub gravity_base_m_s2: [f64; 3],
+    /// Smallest allowed distance between the two sliders of one guideway (m).
+    pub min_slider_gap_m: f64,
+    /// The length of each link next to each of its joints that interference checks leave out (m).
+    pub link_joint_margin_m: f64,
+}
+
+impl PlatformSettings {
+    /// Range checks, naming the dotted key of the first bad value.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        if self.gravity_base_m_s2.iter().any(|g| !g.is_finite()) {
+            return Err(invalid("platform.gravity_base_m_s2", "must be finite"));
+        }
+        positive("platform.min_slider_gap_m", self.min_slider_gap_m, true)?;
+        positive(
+            "platform.link_joint_margin_m",
+            self.link_joint_margin_m,
+            true,
+        )
+    }
+}
 
 /// The number of sliders (actuated axes) of the SP-120.
 pub const AXES: usize = 6;
@@ -114,9 +143,27 @@ pub struct Platform {
     /// The length of each link next to each of its joints that interference checks leave out
     /// (m): the joint hardware, where links meet by design.
     pub link_joint_margin_m: f64,
-    /// The URDF text the platform was loaded from, for plants that build their own model of it
-    /// (the rapier plant).
-    pub urdf_text: std::sync::Arc<str>,
+    /// The URDF the platform was loaded from, parsed once: the rapier plant builds its bodies
+    /// from it and the recording draws its visuals.
+    pub urdf: Urdf,
+}
+
+/// A platform's URDF: its text, where it came from and the parsed tree.
+#[derive(Debug, Clone)]
+pub struct Urdf {
+    /// The text.
+    pub text: std::sync::Arc<str>,
+    /// Where it came from (a path, or the shipped file's name), for messages and recordings.
+    pub source: String,
+    /// The parsed tree.
+    pub robot: std::sync::Arc<urdf_rs::Robot>,
+}
+
+impl PartialEq for Urdf {
+    /// The tree is parsed from the text, so the text decides (urdf-rs trees are not comparable).
+    fn eq(&self, other: &Self) -> bool {
+        self.text == other.text && self.source == other.source
+    }
 }
 
 impl Platform {

@@ -19,11 +19,10 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
-use rapier3d_urdf::urdf_rs;
 
 use super::{Cockpit, Guideway, Link, Platform, Slider, AXES};
-use crate::config::PlatformSettings;
-use crate::kinematics::Pose;
+use crate::platform::PlatformSettings;
+use crate::pose::Pose;
 
 /// How far an assembled joint may be from closing at home before the file is rejected (m).
 const ASSEMBLY_TOLERANCE_M: f64 = 1e-6;
@@ -155,7 +154,11 @@ pub(super) fn build(
         min_slider_gap_m: settings.min_slider_gap_m,
         gap_pairs,
         link_joint_margin_m: settings.link_joint_margin_m,
-        urdf_text: text.into(),
+        urdf: super::Urdf {
+            text: text.into(),
+            source: file.to_string(),
+            robot: std::sync::Arc::new(robot),
+        },
     })
 }
 

@@ -12,9 +12,9 @@ use rerun::{RecordingStream, TimeColumn};
 use super::scene::{f32x3, quat, rgba, Scene, MASTER_COLOR};
 use super::schema as path;
 use super::RecordingError;
-use crate::backend::AxisFlags;
+use crate::axis::AxisFlags;
 use crate::cam::SolveOutcome;
-use crate::kinematics::{inverse_unchecked, Pose};
+use crate::kinematics::Pose;
 use crate::platform::{Platform, AXES};
 use crate::run::{CycleFrame, RunObserver};
 
@@ -60,8 +60,6 @@ pub struct Recorder {
     platform: Platform,
     scene: Scene,
     force_limits_n: [f64; AXES],
-    period_s: f64,
-    plan_end_s: f64,
     options: RecorderOptions,
     last_flush: std::time::Instant,
     cols: Columns,
@@ -81,26 +79,52 @@ struct Columns {
     planned: Vec<([f32; 3], [f32; 4])>,
     sliders: [Vec<([f32; 3], [f32; 4])>; AXES],
     links: [Vec<([f32; 3], [f32; 4])>; AXES],
-    scalars: Vec<Vec<f64>>,
-    closure: Vec<f64>,
+    scalars: Scalars,
 }
 
-/// The scalar entities, in the order of `Columns::scalars`, with their values per row.
-const SCALARS: [(&str, usize); 13] = [
-    (path::SLIDER_POSITION_ACTUAL, AXES),
-    (path::SLIDER_POSITION_PLANNED, AXES),
-    (path::SLIDER_POSITION_SETPOINT, AXES),
-    (path::LOADS_PREDICTED, AXES),
-    (path::LOADS_MEASURED, AXES),
-    (path::LOADS_LIMIT, 2),
-    (path::MASTER, 1),
-    (path::ERROR_ATTITUDE, 3),
-    (path::ERROR_TRANSLATION, 1),
-    (path::TIME_INDEX_LAG, 1),
-    (path::SATURATION_FORCE, AXES),
-    (path::SATURATION_COMMAND, AXES),
-    (path::TRUTH_CLOSURE_ERROR, 1),
-];
+/// The scalar series of the buffered cycles, each flat: `width` values per cycle.
+#[derive(Default)]
+struct Scalars {
+    slider_actual_m: Vec<f64>,
+    slider_planned_m: Vec<f64>,
+    slider_setpoint_m: Vec<f64>,
+    loads_predicted_n: Vec<f64>,
+    loads_measured_n: Vec<f64>,
+    loads_limit_n: Vec<f64>,
+    master: Vec<f64>,
+    attitude_error_rad: Vec<f64>,
+    translation_error_m: Vec<f64>,
+    time_index_lag_s: Vec<f64>,
+    force_saturated: Vec<f64>,
+    command_saturated: Vec<f64>,
+    /// Only from a plant with ground truth; logged when every buffered cycle has it.
+    closure_error_m: Vec<f64>,
+}
+
+impl Scalars {
+    /// Each series with its entity and width, in the schema's order.
+    fn series(&self) -> [(&'static str, usize, &[f64]); 13] {
+        [
+            (path::SLIDER_POSITION_ACTUAL, AXES, &self.slider_actual_m),
+            (path::SLIDER_POSITION_PLANNED, AXES, &self.slider_planned_m),
+            (
+                path::SLIDER_POSITION_SETPOINT,
+                AXES,
+                &self.slider_setpoint_m,
+            ),
+            (path::LOADS_PREDICTED, AXES, &self.loads_predicted_n),
+            (path::LOADS_MEASURED, AXES, &self.loads_measured_n),
+            (path::LOADS_LIMIT, 2, &self.loads_limit_n),
+            (path::MASTER, 1, &self.master),
+            (path::ERROR_ATTITUDE, 3, &self.attitude_error_rad),
+            (path::ERROR_TRANSLATION, 1, &self.translation_error_m),
+            (path::TIME_INDEX_LAG, 1, &self.time_index_lag_s),
+            (path::SATURATION_FORCE, AXES, &self.force_saturated),
+            (path::SATURATION_COMMAND, AXES, &self.command_saturated),
+            (path::TRUTH_CLOSURE_ERROR, 1, &self.closure_error_m),
+        ]
+    }
+}
 
 /// Axis colours shared by every six-series plot (RGB).
 pub const AXIS_COLORS: [[u8; 3]; AXES] = [
@@ -114,8 +138,6 @@ pub const AXIS_COLORS: [[u8; 3]; AXES] = [
 
 impl Recorder {
     /// A recorder on `rec` for `platform`; `force_limits_n` are the drives' limits F_max,i,
-    /// `period_s` the control period and `plan_end_s` the plan's last time (the time-index lag
-    /// is measured against `min((k+1)T, plan_end_s)`, as in the run summary).
     /// Logs the series styles (names, colours) statically; the scene is logged separately
     /// with [`Scene::log`].
     pub fn new(
@@ -123,17 +145,13 @@ impl Recorder {
         platform: &Platform,
         scene: Scene,
         force_limits_n: [f64; AXES],
-        period_s: f64,
-        plan_end_s: f64,
         options: RecorderOptions,
     ) -> Result<Self, RecordingError> {
-        let mut r = Self {
+        let r = Self {
             rec,
             platform: platform.clone(),
             scene,
             force_limits_n,
-            period_s,
-            plan_end_s,
             options: RecorderOptions {
                 batch_cycles: options.batch_cycles.max(1),
                 max_latency_s: options.max_latency_s,
@@ -147,7 +165,6 @@ impl Recorder {
             switches: 0,
             fallbacks: 0,
         };
-        r.cols.scalars = vec![Vec::new(); SCALARS.len()];
         r.log_styles()?;
         Ok(r)
     }
@@ -268,37 +285,32 @@ impl Recorder {
             self.cols.links[i].push((f32x3(&lower_base), quat(&q_link)));
         }
 
-        let planned_sliders = inverse_unchecked(p, f.planned)
-            .map(|sol| sol.sliders_m)
-            .ok();
         let sc = &mut self.cols.scalars;
-        sc[0].extend(s.iter().map(|a| a.position_m));
-        match planned_sliders {
-            Some(v) => sc[1].extend(v.iter().copied()),
-            None => sc[1].extend([f64::NAN; AXES]),
-        }
-        sc[2].extend(f.commands.iter().map(|c| c.position_m));
-        sc[3].extend(f.report.predicted_loads_n.iter().copied());
-        sc[4].extend(s.iter().map(|a| a.force_n));
+        sc.slider_actual_m.extend(s.iter().map(|a| a.position_m));
+        sc.slider_planned_m.extend(f.planned_sliders_m);
+        sc.slider_setpoint_m
+            .extend(f.commands.iter().map(|c| c.position_m));
+        sc.loads_predicted_n
+            .extend(f.report.predicted_loads_n.iter().copied());
+        sc.loads_measured_n.extend(s.iter().map(|a| a.force_n));
         let fmax = self.force_limits_n.iter().cloned().fold(0.0, f64::max);
-        sc[5].extend([fmax, -fmax]);
-        sc[6].push(f.report.master.map_or(0.0, |m| (m + 1) as f64));
-        let a = f.actual.angles.to_array();
-        let pl = f.planned.angles.to_array();
-        sc[7].extend((0..3).map(|c| a[c] - pl[c]));
-        sc[8].push((f.actual.position_base - f.planned.position_base).norm());
-        let wall_s = ((f.cycle + 1) as f64 * self.period_s).min(self.plan_end_s);
-        sc[9].push((wall_s - f.report.time_index_s).max(0.0));
-        sc[10].extend(
+        sc.loads_limit_n.extend([fmax, -fmax]);
+        sc.master
+            .push(f.report.master.map_or(0.0, |m| (m + 1) as f64));
+        sc.attitude_error_rad.extend(f.errors.attitude_rad);
+        sc.translation_error_m
+            .push(f.errors.translation_base_m.norm());
+        sc.time_index_lag_s.push(f.errors.time_index_lag_s);
+        sc.force_saturated.extend(
             s.iter()
                 .map(|a| f64::from(u8::from(a.flags.force_saturated))),
         );
-        sc[11].extend(
+        sc.command_saturated.extend(
             s.iter()
                 .map(|a| f64::from(u8::from(a.flags.command_saturated))),
         );
         if let Some(t) = f.truth {
-            self.cols.closure.push(t.max_closure_error_m);
+            sc.closure_error_m.push(t.max_closure_error_m);
         }
 
         self.events(f)?;
@@ -438,7 +450,6 @@ impl Recorder {
             return Ok(());
         }
         let cols = std::mem::take(&mut self.cols);
-        self.cols.scalars = vec![Vec::new(); SCALARS.len()];
         let times = || {
             [
                 TimeColumn::new_sequence(path::TIMELINE_CYCLE, cols.cycle.clone()),
@@ -460,18 +471,14 @@ impl Recorder {
             transforms(path::slider(i), &cols.sliders[i])?;
             transforms(path::link(i), &cols.links[i])?;
         }
-        for (k, (entity, width)) in SCALARS.iter().enumerate() {
-            let values = if *entity == path::TRUTH_CLOSURE_ERROR {
-                if cols.closure.len() != n {
-                    continue;
-                }
-                &cols.closure
-            } else {
-                &cols.scalars[k]
-            };
+        for (entity, width, values) in cols.scalars.series() {
+            if values.len() != n * width {
+                // The closure error of a plant without ground truth.
+                continue;
+            }
             let c = rerun::Scalars::new(values.iter().copied())
-                .columns(std::iter::repeat_n(*width, n))?;
-            self.rec.send_columns(*entity, times(), c)?;
+                .columns(std::iter::repeat_n(width, n))?;
+            self.rec.send_columns(entity, times(), c)?;
         }
         Ok(())
     }
@@ -507,7 +514,7 @@ fn pose_tq(pose: &Pose) -> ([f32; 3], [f32; 4]) {
 }
 
 impl RunObserver for Recorder {
-    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String> {
-        self.record(frame).map_err(|e| e.to_string())
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), crate::run::ObserverError> {
+        self.record(frame).map_err(crate::run::ObserverError::new)
     }
 }

@@ -5,7 +5,6 @@
 //! joints); nothing is repeated here. Mesh visuals are listed in [`Scene::skipped`] and not drawn.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use rapier3d_urdf::urdf_rs;
 use rerun::RecordingStream;
 
 use super::schema as path;
@@ -54,17 +53,10 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// Reads the visuals of `urdf_text` (the file `platform` was built from; `name` is used in
-    /// errors).
-    pub fn from_urdf(
-        platform: &Platform,
-        urdf_text: &str,
-        name: &str,
-    ) -> Result<Self, RecordingError> {
-        let robot = urdf_rs::read_from_string(urdf_text).map_err(|e| RecordingError::Urdf {
-            file: name.to_string(),
-            reason: e.to_string(),
-        })?;
+    /// Reads the visuals of the URDF `platform` was built from.
+    pub fn from_platform(platform: &Platform) -> Result<Self, RecordingError> {
+        let robot = &*platform.urdf.robot;
+        let name = platform.urdf.source.as_str();
         let mut skipped = Vec::new();
         let mut shapes_of = |link: &str| -> Result<Shapes, RecordingError> {
             let l = robot.links.iter().find(|l| l.name == link).ok_or_else(|| {
@@ -73,7 +65,7 @@ impl Scene {
                     reason: format!("no link `{link}`"),
                 }
             })?;
-            Ok(shapes(&robot, l, &mut skipped))
+            Ok(shapes(robot, l, &mut skipped))
         };
         // The root link: the one that is nobody's child.
         let root = robot
@@ -330,13 +322,12 @@ pub(crate) fn quat(q: &UnitQuaternion<f64>) -> [f32; 4] {
 mod tests {
     use super::*;
     use crate::config::Config;
-    use crate::platform::SHIPPED_URDF;
 
     #[test]
     fn shipped_urdf_gives_every_visual() {
         let config = Config::shipped().unwrap();
         let p = Platform::shipped(&config.platform).unwrap();
-        let s = Scene::from_urdf(&p, SHIPPED_URDF, "shipped").unwrap();
+        let s = Scene::from_platform(&p).unwrap();
         assert_eq!(s.guideways.len(), 3);
         // The shipped slider is a 0.20 x 0.25 x 0.10 m box, the link a 1.2 m rod of radius
         // 0.025 m centred 0.6 m along x, the cockpit a box plus a round plate.

@@ -149,7 +149,10 @@ impl Session {
         let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
         let mut file = None;
         if let Some(dest) = &options.file {
-            let tmp = temp_path(dest)?;
+            let tmp = crate::atomic::temp_path(dest).map_err(|e| RecordingError::File {
+                path: dest.clone(),
+                reason: e.source.to_string(),
+            })?;
             let sink = FileSink::new(&tmp).map_err(|e| RecordingError::File {
                 path: dest.clone(),
                 reason: e.to_string(),
@@ -244,12 +247,9 @@ impl Session {
             rec.finalize_deferred_sinks();
             match check(&f.tmp) {
                 Ok(summary) => {
-                    std::fs::rename(&f.tmp, &f.dest).map_err(|e| {
-                        let _ = std::fs::remove_file(&f.tmp);
-                        RecordingError::File {
-                            path: f.dest.clone(),
-                            reason: e.to_string(),
-                        }
+                    crate::atomic::commit(&f.tmp, &f.dest).map_err(|e| RecordingError::File {
+                        path: f.dest.clone(),
+                        reason: e.source.to_string(),
                     })?;
                     file = Some((f.dest, summary));
                 }
@@ -294,28 +294,6 @@ impl Drop for Session {
             let _ = std::fs::remove_file(&f.tmp);
         }
     }
-}
-
-/// `.NAME.PID.tmp` beside `dest`, after checking that the directory exists.
-fn temp_path(dest: &Path) -> Result<PathBuf, RecordingError> {
-    let dir = match dest.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        return Err(RecordingError::File {
-            path: dest.to_path_buf(),
-            reason: format!("directory {} does not exist", dir.display()),
-        });
-    }
-    let name = dest
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| RecordingError::File {
-            path: dest.to_path_buf(),
-            reason: "not a file name".into(),
-        })?;
-    Ok(dir.join(format!(".{name}.{}.tmp", std::process::id())))
 }
 
 /// Serves an existing recording: the gRPC server (with every message of the file buffered) and

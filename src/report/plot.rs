@@ -21,7 +21,6 @@
 //! original values; every point on a log axis must therefore be positive.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 use plotters::prelude::*;
@@ -89,14 +88,8 @@ pub enum PlotError {
     #[error("output path {0:?} has no file name")]
     Path(PathBuf),
     /// Moving the finished file into place failed.
-    #[error("cannot write {path:?}")]
-    Io {
-        /// Destination path.
-        path: PathBuf,
-        /// Underlying error.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] crate::atomic::AtomicWriteError),
 }
 
 /// Axis scale.
@@ -461,29 +454,11 @@ fn draw(plot: &LinePlot, data: &[Vec<(f64, f64)>], path: &Path) -> Result<(), Pl
 pub fn write_png(plot: &LinePlot, path: &Path) -> Result<(), PlotError> {
     let data = prepare(plot)?;
     register_font()?;
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| PlotError::Path(path.to_path_buf()))?
-        .to_string_lossy()
-        .into_owned();
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let unique = COUNTER.fetch_add(1, Ordering::Relaxed);
-    // The image encoder picks the format from the extension, so the temporary name ends in .png.
-    let tmp = path.with_file_name(format!(
-        ".{file_name}.{}-{unique}.tmp.png",
-        std::process::id()
-    ));
-    let result = draw(plot, &data, &tmp).and_then(|()| {
-        std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    });
-    if result.is_err() {
-        // The temporary file may or may not exist by now; either way it must not be left behind.
-        let _ = std::fs::remove_file(&tmp);
+    if path.file_name().is_none() {
+        return Err(PlotError::Path(path.to_path_buf()));
     }
-    result
+    // The image encoder picks the format from the extension, which the temporary name keeps.
+    crate::atomic::write_with(path, |tmp| draw(plot, &data, tmp))
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@ pub struct TracePoint {
     pub t_s: f64,
     /// Actual minus planned roll, pitch, yaw at kT (rad).
     pub attitude_error_rad: [f64; 3],
-    /// Wall-clock time of the setpoints minus their time index (s).
+    /// How far the setpoints' time index is behind their wall-clock time (s).
     pub lag_s: f64,
     /// The master axis (1-based), 0 when there is none.
     pub master: usize,
@@ -19,17 +19,15 @@ pub struct TracePoint {
 #[derive(Debug, Clone)]
 pub struct Trace {
     every: usize,
-    period_s: f64,
     /// The points.
     pub points: Vec<TracePoint>,
 }
 
 impl Trace {
-    /// A trace keeping every `every`-th cycle (at least 1) of a run at `period_s`.
-    pub fn new(every: usize, period_s: f64) -> Self {
+    /// A trace keeping every `every`-th cycle (at least 1).
+    pub fn new(every: usize) -> Self {
         Self {
             every: every.max(1),
-            period_s,
             points: Vec::new(),
         }
     }
@@ -44,14 +42,12 @@ impl Trace {
 }
 
 impl RunObserver for Trace {
-    fn on_cycle(&mut self, f: &CycleFrame<'_>) -> Result<(), String> {
+    fn on_cycle(&mut self, f: &CycleFrame<'_>) -> Result<(), crate::run::ObserverError> {
         if f.cycle % self.every == 0 {
-            let a = f.actual.angles.to_array();
-            let p = f.planned.angles.to_array();
             self.points.push(TracePoint {
                 t_s: f.t_s,
-                attitude_error_rad: [a[0] - p[0], a[1] - p[1], a[2] - p[2]],
-                lag_s: ((f.cycle + 1) as f64 * self.period_s - f.report.time_index_s).max(0.0),
+                attitude_error_rad: f.errors.attitude_rad,
+                lag_s: f.errors.time_index_lag_s,
                 master: f.report.master.map_or(0, |m| m + 1),
             });
         }

@@ -10,8 +10,8 @@ use super::analysis::AnalysisOptions;
 use super::freq::FrequencyGrid;
 use super::params::RobustParams;
 use super::RobustError;
-use crate::config::{invalid, positive, ConfigError};
 use crate::servo::ServoParams;
+use crate::settings::{invalid, positive, InvalidSetting};
 
 /// Which servo the Fig. 17 procedure (`sp120 robust --verify`) checks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -61,8 +61,8 @@ fn field_of(e: &RobustError) -> Option<&'static str> {
     }
 }
 
-/// A [`ConfigError::Invalid`] for a [`RobustError`] raised while checking section `section`.
-pub fn config_error(section: &str, e: &RobustError) -> ConfigError {
+/// A [`InvalidSetting`] for a [`RobustError`] raised while checking section `section`.
+pub fn config_error(section: &str, e: &RobustError) -> InvalidSetting {
     let key = match field_of(e) {
         Some(field) => format!("{section}.{field}"),
         None => section.to_string(),
@@ -72,7 +72,7 @@ pub fn config_error(section: &str, e: &RobustError) -> ConfigError {
 
 impl RobustSettings {
     /// Range checks, naming the dotted config key of the first bad value.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
         if self.model.gains_ka_v_per_m.is_empty() {
             return Err(invalid(
                 "robust.model.gains_ka_v_per_m",

@@ -28,9 +28,9 @@ use serde::{Deserialize, Serialize};
 pub use ramp::Ramp;
 pub use supervised::{Peak, Supervised, SupervisorPeaks, SupervisorReport, WatchdogCounts};
 
-use crate::backend::{AxisCommands, AxisStates};
-use crate::config::{positive, ConfigError};
+use crate::axis::{AxisCommands, AxisStates};
 use crate::platform::{Platform, AXES};
+use crate::settings::{positive, InvalidSetting};
 
 /// The `[supervisor]` section of the config.
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Serialize)]
@@ -70,7 +70,7 @@ pub enum ParkPosition {
 
 impl SupervisorSettings {
     /// Range checks, naming the key.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
         positive("supervisor.stroke_margin_m", self.stroke_margin_m, true)?;
         positive(
             "supervisor.velocity_fraction",
@@ -93,7 +93,7 @@ impl SupervisorSettings {
             false,
         )?;
         if self.soft_start_velocity_fraction > 1.0 {
-            return Err(crate::config::invalid(
+            return Err(crate::settings::invalid(
                 "supervisor.soft_start_velocity_fraction",
                 "must be at most 1 (the velocity limit)",
             ));
@@ -104,7 +104,7 @@ impl SupervisorSettings {
             false,
         )?;
         if self.soft_start_acceleration_m_s2 > self.max_acceleration_m_s2 {
-            return Err(crate::config::invalid(
+            return Err(crate::settings::invalid(
                 "supervisor.soft_start_acceleration_m_s2",
                 "must not exceed supervisor.max_acceleration_m_s2",
             ));
@@ -116,7 +116,7 @@ impl SupervisorSettings {
         )?;
         positive("supervisor.settle_timeout_s", self.settle_timeout_s, false)?;
         if self.watchdog_max_consecutive == 0 {
-            return Err(crate::config::invalid(
+            return Err(crate::settings::invalid(
                 "supervisor.watchdog_max_consecutive",
                 "must be at least 1",
             ));
@@ -200,13 +200,13 @@ impl Limits {
         platform: &Platform,
         settings: &SupervisorSettings,
         period_s: f64,
-    ) -> Result<Self, ConfigError> {
+    ) -> Result<Self, InvalidSetting> {
         let m = settings.stroke_margin_m;
         let mut position_m = [[0.0; 2]; AXES];
         for (i, s) in platform.sliders.iter().enumerate() {
             let [lo, hi] = s.stroke_m;
             if hi - lo <= 2.0 * m {
-                return Err(crate::config::invalid(
+                return Err(crate::settings::invalid(
                     "supervisor.stroke_margin_m",
                     &format!(
                         "{m} m leaves nothing of axis {}'s stroke [{lo}, {hi}] m",

@@ -5,12 +5,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::Serialize;
 
 use super::{Breach, Limits, ParkPosition, Ramp, SupervisorSettings, Trip, TripKind};
-use crate::backend::{
-    AxisCommand, AxisCommands, AxisStates, BackendError, CycleHealth, CycleTiming, Lifecycle,
-    PlantTruth, ServoBackend,
-};
-use crate::config::ConfigError;
+use crate::axis::{AxisCommand, AxisCommands, AxisStates};
+use crate::backend::{BackendError, CycleHealth, CycleTiming, Lifecycle, PlantTruth, ServoBackend};
 use crate::platform::{Platform, AXES};
+use crate::settings::InvalidSetting;
 
 /// Watchdog counts over a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -108,7 +106,7 @@ impl Supervised {
         inner: Box<dyn ServoBackend>,
         platform: &Platform,
         settings: SupervisorSettings,
-    ) -> Result<Self, ConfigError> {
+    ) -> Result<Self, InvalidSetting> {
         settings.validate()?;
         let limits = Limits::new(platform, &settings, inner.period_s())?;
         let park_m = std::array::from_fn(|i| platform.sliders[i].home_m);

@@ -1,9 +1,7 @@
 //! An ideal backend for tests: each slider is exactly where it was last commanded.
 
-use sp120::backend::{
-    check_commands, AxisCommands, AxisState, AxisStates, BackendError, Lifecycle, LifecycleMachine,
-    ServoBackend,
-};
+use sp120::axis::{AxisCommands, AxisState, AxisStates};
+use sp120::backend::{check_commands, BackendError, Lifecycle, LifecycleMachine, ServoBackend};
 use sp120::platform::{Platform, AXES};
 
 /// Positions follow commands with no dynamics; velocity is the commanded step over the period.

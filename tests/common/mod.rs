@@ -88,22 +88,35 @@ pub fn shipped() -> (Config, Platform) {
 
 pub mod ideal;
 
-/// Runs `kind` on the scenario's own plant with no observer, to the end of the plan.
+/// Runs `kind` on the scenario's own plant with no observer, to the end of the plan, without
+/// the supervisor: these tests measure the controller and the plant alone.
 pub fn run_summary(
     s: &sp120::scenario::Scenario,
     kind: sp120::controller::ControllerKind,
 ) -> sp120::run::RunSummary {
-    let mut c = s.controller(kind).expect("controller");
-    let mut b = s.backend().expect("backend");
-    sp120::run::run_closed_loop(
-        &s.platform,
-        &s.config.kinematics,
-        &s.plan,
-        b.as_mut(),
-        c.as_mut(),
+    run_bare(
+        s,
+        kind,
+        s.backend().expect("backend"),
         &mut sp120::run::NoObserver,
+    )
+    .summary
+}
+
+/// Runs `kind` on `backend` with `observer`, without the supervisor.
+pub fn run_bare(
+    s: &sp120::scenario::Scenario,
+    kind: sp120::controller::ControllerKind,
+    backend: Box<dyn sp120::backend::ServoBackend>,
+    observer: &mut dyn sp120::run::RunObserver,
+) -> sp120::session::RunReport {
+    sp120::session::run_on(
+        s,
+        kind,
+        backend,
+        sp120::session::Supervision::Off,
+        observer,
         &std::sync::atomic::AtomicBool::new(false),
     )
     .expect("run")
-    .summary
 }

@@ -1,29 +1,53 @@
 //! Options shared by the subcommands: which platform model and which config.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::Args;
-use sp120::config::Config;
+use sp120::config::{Config, ConfigSources};
 use sp120::platform::Platform;
+use sp120::scenario::{DEFAULT_SCENARIO_NAME, DEFAULT_SCENARIO_TOML};
 
-/// Which model files to use.
+/// Which model files and configuration layers to use.
 #[derive(Debug, Args, Clone, Default)]
 pub struct ModelArgs {
     /// The platform URDF (default: the shipped urdf/sp120.urdf, built in).
     #[arg(long, value_name = "FILE")]
     pub urdf: Option<PathBuf>,
-    /// A config overlay: TOML holding only the keys it changes (see assets/sp120.toml).
+    /// A config overlay: TOML holding only the keys it changes (see assets/sp120.toml). Applied
+    /// after the scenario; repeat it to apply several in order.
     #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
+    pub config: Vec<PathBuf>,
+    /// Set one configuration key, after every --config: `--set servo.force_limit_n=700`.
+    /// Repeatable; the value is TOML (a bare word is a string).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 impl ModelArgs {
-    /// The config with the overlay applied (plus any extra overlays, applied after it).
-    pub fn config(&self, extra: &[PathBuf]) -> anyhow::Result<Config> {
-        let mut overlays: Vec<PathBuf> = self.config.iter().cloned().collect();
-        overlays.extend(extra.iter().cloned());
-        Ok(Config::with_overlays(&overlays)?)
+    /// The configuration layers: `scenario` (if any), then every `--config`, then every `--set`.
+    /// A command adds its explicit flags on top.
+    pub fn sources(&self, scenario: Scenario<'_>) -> anyhow::Result<ConfigSources> {
+        let mut sources = ConfigSources::new();
+        sources = match scenario {
+            Scenario::None => sources,
+            Scenario::File(path) => sources.scenario_file(path)?,
+            Scenario::Default => {
+                sources.scenario_text(DEFAULT_SCENARIO_NAME, DEFAULT_SCENARIO_TOML)?
+            }
+        };
+        for path in &self.config {
+            sources = sources.overlay_file(path)?;
+        }
+        for assignment in &self.set {
+            sources = sources.set(assignment)?;
+        }
+        Ok(sources)
+    }
+
+    /// The configuration without a scenario: shipped defaults, `--config`, `--set`.
+    pub fn config(&self) -> anyhow::Result<Config> {
+        Ok(self.sources(Scenario::None)?.resolve()?)
     }
 
     /// The platform model for `config`.
@@ -33,6 +57,24 @@ impl ModelArgs {
                 .with_context(|| format!("loading the platform from {}", path.display())),
             None => Ok(Platform::shipped(&config.platform)?),
         }
+    }
+}
+
+/// Which scenario a command's configuration starts from.
+#[derive(Debug, Clone, Copy)]
+pub enum Scenario<'a> {
+    /// None: the shipped defaults (kin, fk).
+    None,
+    /// A scenario file.
+    File(&'a Path),
+    /// The built-in default scenario, the paper's experiment.
+    Default,
+}
+
+impl<'a> Scenario<'a> {
+    /// `--scenario FILE`, or the built-in default without one.
+    pub fn or_default(path: Option<&'a Path>) -> Self {
+        path.map_or(Scenario::Default, Scenario::File)
     }
 }
 
@@ -60,22 +102,31 @@ pub fn parse_list<const N: usize>(name: &str, text: &str) -> anyhow::Result<[f64
     Ok(out)
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so a
-/// reader never sees a half-written file and a failed write leaves nothing behind.
-pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+/// Writes `bytes` to `path` atomically (see [`sp120::atomic`]).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    Ok(sp120::atomic::write(path, bytes)?)
+}
+
+/// `--duration` and `--rate` as the config keys they set, checked.
+pub fn timing_flags(
+    mut sources: ConfigSources,
+    duration_s: Option<f64>,
+    rate_hz: Option<f64>,
+) -> anyhow::Result<ConfigSources> {
+    use toml::Value::Float;
+    if let Some(d) = duration_s {
+        anyhow::ensure!(
+            d.is_finite() && d > 0.0,
+            "--duration must be a positive number of seconds"
+        );
+        sources = sources.flag("--duration", "run.duration_s", Float(d));
     }
-    result.with_context(|| format!("writing {}", path.display()))
+    if let Some(r) = rate_hz {
+        anyhow::ensure!(
+            r.is_finite() && r > 0.0,
+            "--rate must be a positive number of Hz"
+        );
+        sources = sources.flag("--rate", "run.control_period_s", Float(1.0 / r));
+    }
+    Ok(sources)
 }

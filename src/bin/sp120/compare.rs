@@ -15,8 +15,10 @@ use sp120::run::Observers;
 use sp120::scenario::Scenario;
 use sp120::signal::welch_psd;
 
+use sp120::session::{self, RunReport, RunRequest, SessionError};
+
 use crate::common::{write_atomic, ModelArgs};
-use crate::run::{load_config, run_scenario, Progress, RunReport};
+use crate::run::Progress;
 
 /// Arguments of `sp120 compare`.
 #[derive(Debug, Args)]
@@ -86,25 +88,31 @@ const PAPER_FIXED: [f64; 3] = [0.0015150, 0.003427, 0.0004285];
 const PAPER_SWITCHING: [f64; 3] = [0.0007445, 0.001988, 0.0001499];
 
 fn build(args: &CompareArgs, rate_hz: Option<f64>) -> anyhow::Result<Scenario> {
-    use toml::Value::{Float, String as Text};
-    let mut o = Vec::new();
+    let mut sources = args.model.sources(crate::common::Scenario::or_default(
+        args.scenario.as_deref(),
+    ))?;
     if let Some(p) = &args.plant {
-        o.push(("plant.kind", Text(p.clone())));
+        sources = sources.flag("--plant", "plant.kind", toml::Value::String(p.clone()));
     }
-    if let Some(d) = args.duration {
-        anyhow::ensure!(d.is_finite() && d > 0.0, "--duration must be positive");
-        o.push(("run.duration_s", Float(d)));
-    }
-    if let Some(r) = rate_hz {
-        anyhow::ensure!(
-            r.is_finite() && r > 0.0,
-            "--rates must be positive numbers of Hz"
-        );
-        o.push(("run.control_period_s", Float(1.0 / r)));
-    }
-    let config = load_config(&args.model, args.scenario.as_deref(), &o)?;
+    let sources = crate::common::timing_flags(sources, args.duration, rate_hz)?;
+    let config = sources.resolve()?;
     let platform = args.model.platform(&config)?;
     Ok(Scenario::build(config, platform)?)
+}
+
+/// One supervised run of `kind` on the scenario's plant.
+fn run_one(
+    scenario: &Scenario,
+    kind: ControllerKind,
+    observer: &mut dyn sp120::run::RunObserver,
+    stop: &AtomicBool,
+) -> Result<RunReport, SessionError> {
+    session::run(
+        scenario,
+        &RunRequest::new(scenario).controller(kind),
+        observer,
+        stop,
+    )
 }
 
 fn rms(r: &RunReport) -> [f64; 3] {
@@ -123,8 +131,8 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     let mut traces = Vec::new();
     for &kind in &kinds {
         let mut progress = Progress::new(scenario.plan.len() - 1, &kind.label());
-        let mut trace = Trace::new(1, scenario.plan.period_s());
-        let report = run_scenario(
+        let mut trace = Trace::new(1);
+        let report = run_one(
             &scenario,
             kind,
             &mut Observers(vec![&mut progress, &mut trace]),
@@ -141,7 +149,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
             Err(e) => stopped.push(Stopped {
                 controller: kind.label(),
                 rate_hz: None,
-                reason: format!("{e:#}"),
+                reason: format!("{:#}", anyhow::Error::from(e)),
             }),
         }
     }
@@ -163,14 +171,14 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
             for &kind in &kinds {
                 let mut progress =
                     Progress::new(s.plan.len() - 1, &format!("{} {hz} Hz", kind.label()));
-                let report = run_scenario(&s, kind, &mut progress, &stop);
+                let report = run_one(&s, kind, &mut progress, &stop);
                 progress.finish();
                 match report {
                     Ok(r) => rate_runs.push(r),
                     Err(e) => stopped.push(Stopped {
                         controller: kind.label(),
                         rate_hz: Some(hz),
-                        reason: format!("{e:#}"),
+                        reason: format!("{:#}", anyhow::Error::from(e)),
                     }),
                 }
             }

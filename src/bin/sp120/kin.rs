@@ -1,5 +1,6 @@
 //! `sp120 kin` and `sp120 fk`.
 
+use anyhow::Context;
 use clap::Args;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -69,7 +70,7 @@ fn arr(v: &SliderVector) -> [f64; 6] {
 }
 
 pub fn run_kin(args: &KinArgs) -> anyhow::Result<()> {
-    let config = args.model.config(&[])?;
+    let config = args.model.config()?;
     let platform = args.model.platform(&config)?;
     let pose = Pose::from_array(parse_list::<6>("pose", &args.pose)?);
     let vel = match &args.vel {
@@ -92,15 +93,9 @@ pub fn run_kin(args: &KinArgs) -> anyhow::Result<()> {
         alpha_base: Vector3::new(acc[3], acc[4], acc[5]),
     };
     let loads = cockpit_joint_loads(&platform, &j, &motion);
+    sp120::kinematics::interference::check_links(&platform, &ik)
+        .context("the pose is not physically reachable")?;
     let clearance = sp120::kinematics::interference::link_clearance(&platform, &ik);
-    anyhow::ensure!(
-        clearance.distance_m >= 0.0,
-        "the pose is not physically reachable: links {} and {} pass through each other \
-         (clearance {:.4} m; the inverse kinematics solves each link on its own)",
-        clearance.links.0 + 1,
-        clearance.links.1 + 1,
-        clearance.distance_m
-    );
     let mut jacobian_inv = [[0.0; 6]; 6];
     for (r, row) in jacobian_inv.iter_mut().enumerate() {
         for (c, v) in row.iter_mut().enumerate() {
@@ -150,7 +145,7 @@ pub fn run_kin(args: &KinArgs) -> anyhow::Result<()> {
 }
 
 pub fn run_fk(args: &FkArgs) -> anyhow::Result<()> {
-    let config = args.model.config(&[])?;
+    let config = args.model.config()?;
     let platform = args.model.platform(&config)?;
     let sliders = SliderVector::from(parse_list::<6>("sliders", &args.sliders)?);
     let seed = match &args.seed_pose {

@@ -2,6 +2,7 @@
 
 mod common;
 mod compare;
+mod config;
 mod drives;
 mod kin;
 mod record;
@@ -38,6 +39,8 @@ enum Command {
     Robust(robust::RobustArgs),
     /// Scan an EtherCAT bus and list its SubDevices (needs raw-socket rights).
     Drives(drives::DrivesArgs),
+    /// Print the resolved configuration (defaults, scenario, --config, --set) as TOML.
+    Config(config::ConfigArgs),
     /// Serve an .rrd recording (gRPC + web viewer) for remote viewing and print the URL.
     View(record::ViewArgs),
 }
@@ -64,6 +67,7 @@ fn main() -> std::process::ExitCode {
         },
         Command::Drives(args) => drives::run(&args),
         Command::View(args) => record::run_view(&args),
+        Command::Config(args) => config::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

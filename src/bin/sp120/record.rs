@@ -3,12 +3,9 @@
 use std::net::IpAddr;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use clap::Args;
 use sp120::recording::{self, ServeOptions, SinkOptions};
-use sp120::run::{CycleFrame, RunObserver};
-
-use crate::common::ModelArgs;
+use sp120::session::{Recorded, RunReport};
 
 /// The file `sp120 run` records to when no sink is given.
 pub const DEFAULT_RRD: &str = "sp120.rrd";
@@ -91,20 +88,6 @@ impl RecordArgs {
     }
 }
 
-/// The URDF text the platform was built from.
-pub fn urdf_text(model: &ModelArgs) -> anyhow::Result<(String, String)> {
-    match &model.urdf {
-        Some(p) => Ok((
-            std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
-            p.display().to_string(),
-        )),
-        None => Ok((
-            sp120::platform::SHIPPED_URDF.to_string(),
-            sp120::platform::SHIPPED_URDF_PATH.to_string(),
-        )),
-    }
-}
-
 /// Prints where to watch a hosted server.
 pub fn print_serving(s: &ServeOptions) {
     eprintln!("serving the recording:");
@@ -115,14 +98,34 @@ pub fn print_serving(s: &ServeOptions) {
     }
 }
 
-/// Two observers in turn.
-pub struct Tee<'a>(pub &'a mut dyn RunObserver, pub &'a mut dyn RunObserver);
-
-impl RunObserver for Tee<'_> {
-    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String> {
-        self.0.on_cycle(frame)?;
-        self.1.on_cycle(frame)
+/// Says what became of a recorded run's recording, keeps serving until Ctrl-C when a server
+/// is hosted, and returns the run's report (or its error, once the recording is complete).
+pub fn finish(
+    recorded: Recorded,
+    sinks: &SinkOptions,
+    stop: &std::sync::atomic::AtomicBool,
+) -> anyhow::Result<RunReport> {
+    for w in &recorded.warnings {
+        eprintln!("warning: {w}");
     }
+    if let Some((path, messages)) = &recorded.file {
+        eprintln!(
+            "recording: {} ({} cycles, {} master switches, {messages} messages)",
+            path.display(),
+            recorded.cycles,
+            recorded.switches,
+        );
+    }
+    let report = recorded.report?;
+    if let Some(live) = recorded.live {
+        if let Some(s) = &sinks.serve {
+            print_serving(s);
+        }
+        eprintln!("run finished; still serving, press Ctrl-C to stop");
+        crate::signal::wait_for_stop(stop);
+        drop(live);
+    }
+    Ok(report)
 }
 
 /// Arguments of `sp120 view`.

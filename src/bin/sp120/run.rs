@@ -1,25 +1,17 @@
 //! `sp120 run`: one closed-loop run of a scenario, headless.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
 use sp120::backend::drives::DriveDescription;
-use sp120::config::Config;
-use sp120::recording;
-use sp120::run::{run_closed_loop, CycleFrame, RunObserver, RunSummary};
-use sp120::scenario::{BackendChoice, CamReport, Scenario};
-use sp120::supervisor::SupervisorReport;
+use sp120::config::ConfigSources;
+use sp120::run::{CycleFrame, RunObserver};
+use sp120::scenario::{BackendChoice, Scenario};
+use sp120::session::{self, RecordOptions, RunReport, RunRequest};
 
 use crate::common::{write_atomic, ModelArgs};
-
-/// The scenario `sp120 run` uses when none is given: the paper's experiment.
-pub const DEFAULT_SCENARIO: &str = include_str!("../../../assets/scenarios/chichi.toml");
-/// Its name in messages.
-pub const DEFAULT_SCENARIO_NAME: &str = "assets/scenarios/chichi.toml (built in)";
 
 /// Arguments of `sp120 run`.
 #[derive(Debug, Args)]
@@ -63,100 +55,28 @@ pub struct RunArgs {
     pub record: crate::record::RecordArgs,
 }
 
-/// A run's summary with the scenario facts around it.
-#[derive(Debug, Serialize)]
-pub struct RunReport {
-    /// The scenario name.
-    pub scenario: String,
-    /// The cam method.
-    pub cam: CamReport,
-    /// The metrics.
-    #[serde(flatten)]
-    pub summary: RunSummary,
-    /// What the safety supervisor did.
-    pub supervisor: SupervisorReport,
-}
-
-/// Loads the config for a run: shipped defaults, `--config`, the scenario, then the options.
-pub fn load_config(
-    model: &ModelArgs,
-    scenario: Option<&Path>,
-    overrides: &[(&str, toml::Value)],
-) -> anyhow::Result<Config> {
-    let mut texts: Vec<(String, String)> = Vec::new();
-    if let Some(c) = &model.config {
-        texts.push((c.display().to_string(), read(c)?));
-    }
-    match scenario {
-        Some(s) => texts.push((s.display().to_string(), read(s)?)),
-        None => texts.push((DEFAULT_SCENARIO_NAME.into(), DEFAULT_SCENARIO.into())),
-    }
-    let mut cli = toml::Table::new();
-    for (key, value) in overrides {
-        insert_dotted(&mut cli, key, value.clone());
-    }
-    if !cli.is_empty() {
-        texts.push(("the command line".into(), toml::to_string(&cli)?));
-    }
-    let named: Vec<(&str, &str)> = texts
-        .iter()
-        .map(|(n, t)| (n.as_str(), t.as_str()))
-        .collect();
-    Ok(Config::from_overlay_texts(&named)?)
-}
-
-fn read(path: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
-}
-
-fn insert_dotted(table: &mut toml::Table, key: &str, value: toml::Value) {
-    match key.split_once('.') {
-        Some((head, rest)) => {
-            let sub = table
-                .entry(head.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            if let toml::Value::Table(t) = sub {
-                insert_dotted(t, rest, value);
-            }
-        }
-        None => {
-            table.insert(key.to_string(), value);
-        }
-    }
-}
-
-/// The options of `run` as config keys.
-pub fn overrides(args: &RunArgs) -> anyhow::Result<Vec<(&'static str, toml::Value)>> {
-    use toml::Value::{Float, String as Text};
-    let mut o = Vec::new();
+/// The configuration of `run`: the scenario, `--config`, `--set`, then the options.
+pub fn sources(args: &RunArgs) -> anyhow::Result<ConfigSources> {
+    use toml::Value::String as Text;
+    let mut o = args.model.sources(crate::common::Scenario::or_default(
+        args.scenario.as_deref(),
+    ))?;
     if let Some(c) = &args.controller {
-        o.push(("controller.kind", Text(c.clone())));
+        o = o.flag("--controller", "controller.kind", Text(c.clone()));
     }
     if let Some(p) = &args.plant {
-        o.push(("plant.kind", Text(p.clone())));
+        o = o.flag("--plant", "plant.kind", Text(p.clone()));
     }
-    if let Some(d) = args.duration {
-        anyhow::ensure!(
-            d.is_finite() && d > 0.0,
-            "--duration must be a positive number of seconds"
-        );
-        o.push(("run.duration_s", Float(d)));
-    }
-    if let Some(r) = args.rate {
-        anyhow::ensure!(
-            r.is_finite() && r > 0.0,
-            "--rate must be a positive number of Hz"
-        );
-        o.push(("run.control_period_s", Float(1.0 / r)));
-    }
+    o = crate::common::timing_flags(o, args.duration, args.rate)?;
     if let Some(files) = &args.ground_motion {
         let files: Vec<&str> = files.split(',').map(str::trim).collect();
         anyhow::ensure!(
             (1..=3).contains(&files.len()) && files.iter().all(|f| !f.is_empty()),
             "--ground-motion takes one to three comma-separated files (X, Y, Z)"
         );
-        o.push(("motion.source", Text("ground_motion".into())));
-        o.push(("run.name", Text("ground motion".into())));
+        let flag = "--ground-motion";
+        o = o.flag(flag, "motion.source", Text("ground_motion".into()));
+        o = o.flag(flag, "run.name", Text("ground motion".into()));
         let keys = [
             "motion.ground_motion.x",
             "motion.ground_motion.y",
@@ -164,7 +84,7 @@ pub fn overrides(args: &RunArgs) -> anyhow::Result<Vec<(&'static str, toml::Valu
         ];
         for (axis, key) in keys.into_iter().enumerate() {
             let file = files.get(axis).map_or(String::new(), |f| f.to_string());
-            o.push((key, Text(file)));
+            o = o.flag(flag, key, Text(file));
         }
     }
     Ok(o)
@@ -200,7 +120,7 @@ impl Progress {
 }
 
 impl RunObserver for Progress {
-    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), String> {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), sp120::run::ObserverError> {
         if let Some(b) = &self.bar {
             if frame.cycle % 64 == 0 {
                 b.set_position(frame.cycle as u64);
@@ -210,58 +130,36 @@ impl RunObserver for Progress {
     }
 }
 
-/// Runs one controller on a built scenario.
-#[allow(dead_code)] // the plant-only entry point other subcommands call
-pub fn run_scenario(
-    scenario: &Scenario,
-    controller: sp120::controller::ControllerKind,
-    observer: &mut dyn RunObserver,
-    stop: &std::sync::atomic::AtomicBool,
-) -> anyhow::Result<RunReport> {
-    run_scenario_on(scenario, controller, &BackendChoice::Plant, observer, stop)
-}
-
-/// Runs one controller on a built scenario against the backend chosen, behind the supervisor.
-pub fn run_scenario_on(
-    scenario: &Scenario,
-    controller: sp120::controller::ControllerKind,
-    choice: &BackendChoice,
-    observer: &mut dyn RunObserver,
-    stop: &std::sync::atomic::AtomicBool,
-) -> anyhow::Result<RunReport> {
-    let mut ctrl = scenario.controller(controller)?;
-    let mut backend = scenario.supervised(scenario.backend_of(choice)?)?;
-    let out = run_closed_loop(
-        &scenario.platform,
-        &scenario.config.kinematics,
-        &scenario.plan,
-        &mut backend,
-        ctrl.as_mut(),
-        observer,
-        stop,
-    )?;
-    Ok(RunReport {
-        scenario: scenario.config.run.name.clone(),
-        cam: scenario.cam_report(),
-        summary: out.summary,
-        supervisor: backend.report(),
-    })
-}
-
 /// `sp120 run`: the run, its recording, and the summary.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     // First, so a signal at any time after start-up ends the run cleanly.
     let stop = crate::signal::stop_flag()?;
-    let config = load_config(&args.model, args.scenario.as_deref(), &overrides(args)?)?;
+    let config = sources(args)?.resolve()?;
     let platform = args.model.platform(&config)?;
     let scenario = Scenario::build(config, platform)?;
     let sinks = args.record.sinks()?;
     let mut progress = Progress::new(scenario.plan.len() - 1, &scenario.controller.label());
-    let choice = backend_choice(args)?;
+    let request = RunRequest::new(&scenario).backend(backend_choice(args)?);
     let report = if sinks.any() {
-        record_run(args, &scenario, &choice, &sinks, &mut progress, stop)?
+        let options = RecordOptions {
+            sinks,
+            recorder: sp120::recording::RecorderOptions {
+                batch_cycles: args.record.batch_cycles,
+                ..Default::default()
+            },
+        };
+        let recorded = session::record(
+            &scenario,
+            &request,
+            &options,
+            &mut progress,
+            &mut crate::record::print_serving,
+            stop,
+        );
+        progress.finish();
+        crate::record::finish(recorded?, &options.sinks, stop)?
     } else {
-        let report = run_scenario_on(&scenario, scenario.controller, &choice, &mut progress, stop);
+        let report = session::run(&scenario, &request, &mut progress, stop);
         progress.finish();
         report?
     };
@@ -312,112 +210,6 @@ fn backend_choice(args: &RunArgs) -> anyhow::Result<BackendChoice> {
     })
 }
 
-/// A run with its recording: the file is completed (and a failed run's recording kept, with
-/// the failure as its last event) before the run's error is returned.
-fn record_run(
-    args: &RunArgs,
-    scenario: &Scenario,
-    choice: &BackendChoice,
-    sinks: &recording::SinkOptions,
-    progress: &mut Progress,
-    stop: &'static std::sync::atomic::AtomicBool,
-) -> anyhow::Result<RunReport> {
-    let (urdf, urdf_name) = crate::record::urdf_text(&args.model)?;
-    let name = format!(
-        "{} / {}",
-        scenario.config.run.name,
-        scenario.controller.label()
-    );
-    let scene = recording::Scene::from_urdf(&scenario.platform, &urdf, &urdf_name)?;
-    for s in &scene.skipped {
-        eprintln!("warning: recording: {s}");
-    }
-    let session = recording::Session::open(sinks, &name)?;
-    if let Some(s) = session.serving() {
-        crate::record::print_serving(s);
-    }
-    recording::blueprint::send(session.stream())?;
-    let limits = scenario.force_limits_n();
-    scene.log(
-        session.stream(),
-        &scenario.platform,
-        &platform_info(scenario, &urdf_name),
-    )?;
-    let mut recorder = recording::Recorder::new(
-        session.stream().clone(),
-        &scenario.platform,
-        scene,
-        limits,
-        scenario.plan.period_s(),
-        scenario.plan.end_s(),
-        recording::RecorderOptions {
-            batch_cycles: args.record.batch_cycles,
-            ..Default::default()
-        },
-    )?;
-    let report = {
-        let mut tee = crate::record::Tee(progress, &mut recorder);
-        run_scenario_on(scenario, scenario.controller, choice, &mut tee, stop)
-    };
-    progress.finish();
-    let end = match &report {
-        Ok(r) if r.summary.stopped_early => recording::RunEnd::Stopped,
-        Ok(_) => recording::RunEnd::Completed,
-        Err(e) => recording::RunEnd::Failed(format!("{e:#}")),
-    };
-    recorder.finish(&end)?;
-    let (cycles, switches, _) = recorder.counts();
-    drop(recorder);
-    let finished = session.finish()?;
-    for w in &finished.warnings {
-        eprintln!("warning: {w}");
-    }
-    if let Some((path, messages)) = &finished.file {
-        eprintln!(
-            "recording: {} ({cycles} cycles, {switches} master switches, {messages} messages)",
-            path.display(),
-        );
-    }
-    let report = report?;
-    if let Some(live) = finished.live {
-        if let Some(s) = &sinks.serve {
-            crate::record::print_serving(s);
-        }
-        eprintln!("run finished; still serving, press Ctrl-C to stop");
-        crate::signal::wait_for_stop(stop);
-        drop(live);
-    }
-    Ok(report)
-}
-
-/// The static platform table of a recording (Markdown).
-fn platform_info(scenario: &Scenario, urdf: &str) -> String {
-    let p = &scenario.platform;
-    let limits = scenario.force_limits_n();
-    let mut s = format!(
-        "# SP-120: {} ({})\n\nURDF `{urdf}`, control period {} s, {} cycles planned.\n\n\
-         | axis | guideway | stroke (m) | force limit F_max (N) | effort rating (N) | velocity rating (m/s) |\n\
-         |---|---|---|---|---|---|\n",
-        scenario.config.run.name,
-        scenario.controller.label(),
-        scenario.plan.period_s(),
-        scenario.plan.len() - 1
-    );
-    for (i, sl) in p.sliders.iter().enumerate() {
-        s.push_str(&format!(
-            "| {} | {} | [{:.4}, {:.4}] | {:.0} | {:.0} | {:.2} |\n",
-            i + 1,
-            sl.guideway + 1,
-            sl.stroke_m[0],
-            sl.stroke_m[1],
-            limits[i],
-            sl.effort_rating_n,
-            sl.velocity_rating_m_s
-        ));
-    }
-    s
-}
-
 /// Prints a run's summary as a readable table.
 pub fn print_summary(r: &RunReport) {
     let s = &r.summary;
@@ -466,7 +258,10 @@ pub fn print_summary(r: &RunReport) {
             s.max_closure_error_m, c, s.fk_vs_body_pose_m
         );
     }
-    let v = &r.supervisor;
+    let Some(v) = &r.supervisor else {
+        println!("supervisor: none (an unsupervised run)");
+        return;
+    };
     println!(
         "supervisor: soft start {} cycles, stop {} cycles, park {} cycles | watchdog: {} stale, {} late, max {} in a row",
         v.soft_start_cycles,

@@ -22,7 +22,7 @@ pub enum ScalingLaw {
 /// Settings for [`super::process_ground_motion`]. All fields are required; the
 /// recommended values below suit the Chi-Chi TCU084 record on a platform
 /// controlled at 100 Hz.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GroundMotionOptions {
     /// Sample period of the output trajectory, s: the control period.

@@ -35,7 +35,7 @@ use nalgebra::Vector3;
 use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::parry::mass_properties::MassProperties;
 use rapier3d::prelude::*;
-use rapier3d_urdf::{urdf_rs, UrdfLoaderOptions, UrdfRobot};
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 use super::settings::{Formulation, RapierPlantSettings};
 use super::world::{vec3, BodyShape, Drive, Mechanism, Rail};
@@ -87,8 +87,7 @@ fn per_axis<T: Copy>(f: impl Fn(usize) -> Result<T, String>) -> Result<[T; AXES]
 impl Mechanism {
     /// Builds the world from the platform's URDF, assembled at home.
     pub fn build(platform: &Platform, settings: &RapierPlantSettings) -> Result<Self, String> {
-        let robot = urdf_rs::read_from_string(&platform.urdf_text)
-            .map_err(|e| format!("the URDF does not parse: {e}"))?;
+        let robot = &*platform.urdf.robot;
         let none = InteractionGroups::none();
         let options = UrdfLoaderOptions {
             create_colliders_from_collision_shapes: true,
@@ -105,7 +104,7 @@ impl Mechanism {
                 .solver_groups(none),
             ..Default::default()
         };
-        let urdf = UrdfRobot::from_robot(&robot, options, std::path::Path::new("."));
+        let urdf = UrdfRobot::from_robot(robot, options, std::path::Path::new("."));
         let index: HashMap<&str, usize> = urdf
             .links
             .iter()

@@ -38,10 +38,9 @@ mod world;
 pub use settings::{Formulation, RapierPlantSettings};
 
 use super::axes::AxisBank;
-use crate::backend::{
-    AxisCommands, AxisFlags, AxisStates, BackendError, Lifecycle, PlantTruth, ServoBackend,
-};
-use crate::config::KinematicsSettings;
+use crate::axis::{AxisCommands, AxisFlags, AxisStates};
+use crate::backend::{BackendError, Lifecycle, PlantTruth, ServoBackend};
+use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{inverse, InverseJacobian, Pose};
 use crate::platform::{Platform, AXES};
 use crate::servo::{ServoLaw, ServoParams};

@@ -2,7 +2,7 @@
 
 use serde::Deserialize;
 
-use crate::config::{invalid, positive, ConfigError};
+use crate::settings::{invalid, positive, InvalidSetting};
 
 /// How the mechanism's joints are represented in rapier.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -23,7 +23,7 @@ pub enum Formulation {
 }
 
 /// Settings of the rapier plant (`[plant.rapier]`).
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RapierPlantSettings {
     /// `impulse` or `multibody`.
@@ -46,7 +46,7 @@ pub struct RapierPlantSettings {
 
 impl RapierPlantSettings {
     /// Range checks.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
         positive("plant.rapier.step_s", self.step_s, false)?;
         for (key, v) in [
             ("plant.rapier.solver_iterations", self.solver_iterations),

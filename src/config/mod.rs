@@ -6,12 +6,18 @@
 //! against the shipped defaults, so a misspelt key is an error that names the file and the key
 //! rather than a silently ignored setting.
 
+mod layers;
+
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+pub use layers::ConfigSources;
+
+use crate::settings::InvalidSetting;
+
 /// The shipped defaults, `assets/sp120.toml`.
-pub const DEFAULT_CONFIG_TOML: &str = include_str!("../assets/sp120.toml");
+pub const DEFAULT_CONFIG_TOML: &str = include_str!("../../assets/sp120.toml");
 
 /// Where a configuration value came from, for error messages.
 const SHIPPED: &str = "assets/sp120.toml (built in)";
@@ -54,62 +60,20 @@ pub enum ConfigError {
         message: String,
     },
     /// A value is outside its allowed range.
-    #[error("invalid value for `{key}`: {reason}")]
-    Invalid {
-        /// The dotted key.
-        key: String,
-        /// Why it is rejected.
-        reason: String,
-    },
-}
-
-/// Platform-level settings that the URDF cannot hold.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PlatformSettings {
-    /// Gravity in the base frame (m/s^2).
-    pub gravity_base_m_s2: [f64; 3],
-    /// Smallest allowed distance between the two sliders of one guideway (m).
-    pub min_slider_gap_m: f64,
-    /// The length of each link next to each of its joints that interference checks leave out (m).
-    pub link_joint_margin_m: f64,
-}
-
-/// Numerical settings of the kinematics.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct KinematicsSettings {
-    /// Forward kinematics stops when every slider residual is below this (m).
-    pub fk_tolerance_m: f64,
-    /// Forward kinematics gives up after this many Newton-Raphson iterations.
-    pub fk_max_iterations: usize,
-    /// A pose whose inverse Jacobian has a larger 2-norm condition number is reported as
-    /// near-singular instead of being inverted.
-    pub max_condition_number: f64,
-}
-
-/// The `[run]` section: what a closed-loop run does.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct RunSettings {
-    /// A name for reports and recordings.
-    pub name: String,
-    /// Control period T (s).
-    pub control_period_s: f64,
-    /// Run length (s); 0 runs the whole motion.
-    pub duration_s: f64,
+    #[error(transparent)]
+    Invalid(#[from] InvalidSetting),
 }
 
 /// The whole parameter tree. Each section is documented in `assets/sp120.toml`.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
     /// Platform settings beyond the URDF.
-    pub platform: PlatformSettings,
+    pub platform: crate::platform::PlatformSettings,
     /// Kinematics tolerances.
-    pub kinematics: KinematicsSettings,
+    pub kinematics: crate::kinematics::KinematicsSettings,
     /// The run.
-    pub run: RunSettings,
+    pub run: crate::run::RunSettings,
     /// The planned motion.
     pub motion: crate::motion::MotionSettings,
     /// The controller.
@@ -154,47 +118,27 @@ impl Config {
     /// The shipped defaults with overlays given as `(name, TOML text)` pairs; the name is used
     /// in error messages.
     pub fn from_overlay_texts(overlays: &[(&str, &str)]) -> Result<Self, ConfigError> {
-        let mut merged = parse_table(SHIPPED, DEFAULT_CONFIG_TOML)?;
+        let mut sources = ConfigSources::new();
         for (name, text) in overlays {
-            let overlay = parse_table(name, text)?;
-            merge_checked(&mut merged, overlay, name, "")?;
+            sources = sources.overlay_text(name, text)?;
         }
-        let mut sources = vec![SHIPPED.to_string()];
-        sources.extend(overlays.iter().map(|(n, _)| n.to_string()));
-        let config: Config =
-            toml::Value::Table(merged)
-                .try_into()
-                .map_err(|e: toml::de::Error| ConfigError::Schema {
-                    sources: sources.join(", "),
-                    message: e.message().to_string(),
-                })?;
-        config.validate()?;
-        Ok(config)
+        sources.resolve()
     }
 
-    /// Range checks that serde cannot express.
+    /// The whole configuration as TOML: every key, so that as an overlay (or alone) it
+    /// reproduces this configuration exactly. What `sp120 config` prints.
+    pub fn to_toml(&self) -> Result<String, ConfigError> {
+        toml::to_string(self).map_err(|e| ConfigError::Schema {
+            sources: "the resolved configuration".into(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Range checks that serde cannot express, section by section.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let p = &self.platform;
-        if p.gravity_base_m_s2.iter().any(|g| !g.is_finite()) {
-            return Err(invalid("platform.gravity_base_m_s2", "must be finite"));
-        }
-        positive("platform.min_slider_gap_m", p.min_slider_gap_m, true)?;
-        positive("platform.link_joint_margin_m", p.link_joint_margin_m, true)?;
-        let k = &self.kinematics;
-        positive("kinematics.fk_tolerance_m", k.fk_tolerance_m, false)?;
-        positive(
-            "kinematics.max_condition_number",
-            k.max_condition_number,
-            false,
-        )?;
-        if k.fk_max_iterations == 0 {
-            return Err(invalid(
-                "kinematics.fk_max_iterations",
-                "must be at least 1",
-            ));
-        }
-        positive("run.control_period_s", self.run.control_period_s, false)?;
-        positive("run.duration_s", self.run.duration_s, true)?;
+        self.platform.validate()?;
+        self.kinematics.validate()?;
+        self.run.validate()?;
         self.controller.validate()?;
         self.servo.validate()?;
         self.plant.model.validate()?;
@@ -202,32 +146,6 @@ impl Config {
         self.plant.rapier.validate()?;
         self.supervisor.validate()?;
         Ok(())
-    }
-}
-
-/// An [`ConfigError::Invalid`] for `key`.
-pub fn invalid(key: &str, reason: &str) -> ConfigError {
-    ConfigError::Invalid {
-        key: key.to_string(),
-        reason: reason.to_string(),
-    }
-}
-
-/// Checks that `value` is finite and positive (or non-negative when `allow_zero`).
-pub fn positive(key: &str, value: f64, allow_zero: bool) -> Result<(), ConfigError> {
-    let ok = value.is_finite() && (value > 0.0 || (allow_zero && value == 0.0));
-    if ok {
-        Ok(())
-    } else if allow_zero {
-        Err(invalid(
-            key,
-            &format!("must be finite and >= 0, got {value}"),
-        ))
-    } else {
-        Err(invalid(
-            key,
-            &format!("must be finite and > 0, got {value}"),
-        ))
     }
 }
 

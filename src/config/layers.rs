@@ -1,0 +1,245 @@
+//! The layers a resolved configuration is made of, applied in the order users expect: the
+//! shipped defaults, the scenario, each `--config` overlay in order, each `--set key=value`,
+//! then the explicit flags of a command (`--controller`, `--duration`, `--rate`, ...).
+//!
+//! Later layers win. Every layer may only change keys that the shipped file lists, so a
+//! misspelt key is an error naming the layer and the key.
+
+use std::path::Path;
+
+use super::{merge_checked, parse_table, Config, ConfigError, DEFAULT_CONFIG_TOML, SHIPPED};
+
+/// One overlay: where it came from and its keys.
+#[derive(Debug, Clone, PartialEq)]
+struct Layer {
+    name: String,
+    table: toml::Table,
+}
+
+/// The layers of a configuration, collected in any order and applied in the fixed one.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ConfigSources {
+    scenario: Option<Layer>,
+    overlays: Vec<Layer>,
+    sets: Vec<Layer>,
+    flags: Vec<Layer>,
+}
+
+impl ConfigSources {
+    /// No layers: the shipped defaults.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The scenario, as `(name, TOML text)`.
+    pub fn scenario_text(mut self, name: &str, text: &str) -> Result<Self, ConfigError> {
+        self.scenario = Some(Layer {
+            name: name.to_string(),
+            table: parse_table(name, text)?,
+        });
+        Ok(self)
+    }
+
+    /// The scenario file at `path`.
+    pub fn scenario_file(self, path: &Path) -> Result<Self, ConfigError> {
+        let text = read(path)?;
+        self.scenario_text(&path.display().to_string(), &text)
+    }
+
+    /// A `--config` overlay as `(name, TOML text)`, applied after the scenario and after the
+    /// overlays added before it.
+    pub fn overlay_text(mut self, name: &str, text: &str) -> Result<Self, ConfigError> {
+        self.overlays.push(Layer {
+            name: name.to_string(),
+            table: parse_table(name, text)?,
+        });
+        Ok(self)
+    }
+
+    /// A `--config` overlay file.
+    pub fn overlay_file(self, path: &Path) -> Result<Self, ConfigError> {
+        let text = read(path)?;
+        self.overlay_text(&path.display().to_string(), &text)
+    }
+
+    /// A `--set section.key=value` assignment. The value is read as a TOML value (`700.0`,
+    /// `true`, `[1, 2]`, `"text"`); one that is not valid TOML is taken as a string, so
+    /// `--set controller.kind=fixed:3` needs no quotes.
+    pub fn set(mut self, assignment: &str) -> Result<Self, ConfigError> {
+        let name = format!("--set {assignment}");
+        let Some((key, value)) = assignment.split_once('=') else {
+            return Err(ConfigError::Parse {
+                path: name,
+                message: "expected section.key=value".into(),
+            });
+        };
+        let key = key.trim();
+        if key.is_empty() || key.split('.').any(str::is_empty) {
+            return Err(ConfigError::Parse {
+                path: name,
+                message: format!("`{key}` is not a dotted key"),
+            });
+        }
+        let value = parse_value(value.trim());
+        let mut table = toml::Table::new();
+        insert_dotted(&mut table, key, value);
+        self.sets.push(Layer { name, table });
+        Ok(self)
+    }
+
+    /// An explicit flag of a command, as the config key it sets; applied last.
+    pub fn flag(mut self, flag: &str, key: &str, value: toml::Value) -> Self {
+        let mut table = toml::Table::new();
+        insert_dotted(&mut table, key, value);
+        self.flags.push(Layer {
+            name: format!("the command line ({flag})"),
+            table,
+        });
+        self
+    }
+
+    /// The names of the layers in the order they apply, the shipped defaults first.
+    pub fn names(&self) -> Vec<String> {
+        std::iter::once(SHIPPED.to_string())
+            .chain(self.ordered().map(|l| l.name.clone()))
+            .collect()
+    }
+
+    fn ordered(&self) -> impl Iterator<Item = &Layer> {
+        self.scenario
+            .iter()
+            .chain(&self.overlays)
+            .chain(&self.sets)
+            .chain(&self.flags)
+    }
+
+    /// Applies the layers to the shipped defaults and checks the result.
+    pub fn resolve(&self) -> Result<Config, ConfigError> {
+        let mut table = parse_table(SHIPPED, DEFAULT_CONFIG_TOML)?;
+        for layer in self.ordered() {
+            merge_checked(&mut table, layer.table.clone(), &layer.name, "")?;
+        }
+        let config: Config =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| ConfigError::Schema {
+                    sources: self.names().join(", "),
+                    message: e.message().to_string(),
+                })?;
+        config.validate()?;
+        Ok(config)
+    }
+}
+
+fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// A `--set` value: TOML where it parses as one, a plain string otherwise.
+fn parse_value(text: &str) -> toml::Value {
+    format!("v = {text}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
+}
+
+/// Puts `value` at the dotted `key` of `table`, creating the sections on the way.
+pub(crate) fn insert_dotted(table: &mut toml::Table, key: &str, value: toml::Value) {
+    match key.split_once('.') {
+        Some((head, rest)) => {
+            let sub = table
+                .entry(head.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if !sub.is_table() {
+                *sub = toml::Value::Table(toml::Table::new());
+            }
+            if let toml::Value::Table(t) = sub {
+                insert_dotted(t, rest, value);
+            }
+        }
+        None => {
+            table.insert(key.to_string(), value);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SCENARIO: &str = "[servo]\nforce_limit_n = 800.0\n";
+    const OVERLAY: &str = "[servo]\nforce_limit_n = 700.0\n";
+
+    #[test]
+    fn overlays_apply_after_the_scenario_whatever_the_call_order() {
+        let sources = ConfigSources::new()
+            .overlay_text("f700.toml", OVERLAY)
+            .unwrap()
+            .scenario_text("s.toml", SCENARIO)
+            .unwrap();
+        assert_eq!(
+            sources.names()[1..],
+            ["s.toml".to_string(), "f700.toml".into()]
+        );
+        let a = sources.resolve().unwrap();
+        assert_eq!(a.servo.force_limit_n, 700.0);
+    }
+
+    #[test]
+    fn set_beats_overlays_and_flags_beat_set() {
+        let base = ConfigSources::new()
+            .scenario_text("s.toml", SCENARIO)
+            .unwrap()
+            .overlay_text("f700.toml", OVERLAY)
+            .unwrap()
+            .set("servo.force_limit_n=650")
+            .unwrap();
+        assert_eq!(base.resolve().unwrap().servo.force_limit_n, 650.0);
+        let flagged = base.flag("--force", "servo.force_limit_n", toml::Value::Float(600.0));
+        assert_eq!(flagged.resolve().unwrap().servo.force_limit_n, 600.0);
+    }
+
+    #[test]
+    fn set_takes_bare_strings_and_names_unknown_keys() {
+        let c = ConfigSources::new()
+            .set("controller.kind=fixed:3")
+            .unwrap()
+            .resolve()
+            .unwrap();
+        assert_eq!(c.controller.kind, "fixed:3");
+        let e = ConfigSources::new()
+            .set("servo.force_limit=1")
+            .unwrap()
+            .resolve()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--set servo.force_limit=1") && e.contains("servo.force_limit"),
+            "{e}"
+        );
+        assert!(ConfigSources::new().set("servo.force_limit_n").is_err());
+        assert!(ConfigSources::new().set(".x=1").is_err());
+    }
+
+    #[test]
+    fn the_printed_toml_reproduces_the_configuration() {
+        let c = ConfigSources::new()
+            .set("servo.force_limit_n=712.5")
+            .unwrap()
+            .set("controller.kind=fixed:2")
+            .unwrap()
+            .resolve()
+            .unwrap();
+        let again = ConfigSources::new()
+            .overlay_text("resolved.toml", &c.to_toml().unwrap())
+            .unwrap()
+            .resolve()
+            .unwrap();
+        assert_eq!(again, c);
+        assert_eq!(again.servo.force_limit_n, 712.5);
+    }
+}

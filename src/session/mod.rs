@@ -1,0 +1,182 @@
+//! A run as one library call: a built [`Scenario`], a controller and a backend choice in, the
+//! report that `sp120 run --summary` writes out.
+//!
+//! Every closed-loop run of the binary, the tests and the benches goes through [`run`] (or
+//! [`record`], which is `run` with a Rerun recording around it), so they are wired once. A run
+//! is supervised unless the request says otherwise: a test that needs the bare loop asks for
+//! [`Supervision::Off`] by name.
+
+mod record;
+
+use std::sync::atomic::AtomicBool;
+
+use serde::Serialize;
+
+pub use record::{record, RecordOptions, Recorded};
+
+use crate::backend::ServoBackend;
+use crate::config::Config;
+use crate::controller::{Controller, ControllerKind, MasterSwitch};
+use crate::run::{run_closed_loop, RunError, RunObserver, RunOutput, RunSummary};
+use crate::scenario::{BackendChoice, CamReport, Scenario, ScenarioError};
+use crate::supervisor::SupervisorReport;
+
+/// Errors of a session.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The controller, backend or supervisor could not be built.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The closed loop failed.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The recording failed.
+    #[error(transparent)]
+    Recording(#[from] crate::recording::RecordingError),
+}
+
+/// Whether the safety supervisor sits between the controller and the backend.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Supervision {
+    /// Soft start, limits, watchdog, controlled stop and park: every run of the binary.
+    #[default]
+    On,
+    /// The bare loop: the controller writes to the backend directly. For tests of the loop
+    /// itself, which say so.
+    Off,
+}
+
+/// What to run on a scenario.
+#[derive(Debug, Clone)]
+pub struct RunRequest {
+    /// The controller.
+    pub controller: ControllerKind,
+    /// The backend.
+    pub backend: BackendChoice,
+    /// With or without the supervisor.
+    pub supervision: Supervision,
+}
+
+impl RunRequest {
+    /// The scenario's own controller on its simulated plant, supervised.
+    pub fn new(scenario: &Scenario) -> Self {
+        Self {
+            controller: scenario.controller,
+            backend: BackendChoice::Plant,
+            supervision: Supervision::On,
+        }
+    }
+
+    /// The same request with another controller.
+    pub fn controller(mut self, controller: ControllerKind) -> Self {
+        self.controller = controller;
+        self
+    }
+
+    /// The same request with another backend.
+    pub fn backend(mut self, backend: BackendChoice) -> Self {
+        self.backend = backend;
+        self
+    }
+
+    /// The same request with or without the supervisor.
+    pub fn supervision(mut self, supervision: Supervision) -> Self {
+        self.supervision = supervision;
+        self
+    }
+}
+
+/// A run's summary with the scenario facts around it: the schema of `--summary`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    /// The scenario name.
+    pub scenario: String,
+    /// The cam method.
+    pub cam: CamReport,
+    /// The metrics.
+    #[serde(flatten)]
+    pub summary: RunSummary,
+    /// What the safety supervisor did; `None` for an unsupervised run.
+    pub supervisor: Option<SupervisorReport>,
+    /// The resolved configuration the run was built from: as a TOML overlay (or alone) it
+    /// reproduces the run.
+    pub config: Config,
+    /// The master switches, in order (in the recording, not the summary).
+    #[serde(skip)]
+    pub switches: Vec<MasterSwitch>,
+}
+
+/// Runs `request` on `scenario`, calling `observer` every cycle, until the plan ends or `stop`
+/// is set.
+pub fn run(
+    scenario: &Scenario,
+    request: &RunRequest,
+    observer: &mut dyn RunObserver,
+    stop: &AtomicBool,
+) -> Result<RunReport, SessionError> {
+    let backend = scenario.backend_of(&request.backend)?;
+    run_on(
+        scenario,
+        request.controller,
+        backend,
+        request.supervision,
+        observer,
+        stop,
+    )
+}
+
+/// [`run`] on a backend built by the caller: a test double, or a backend wrapped to watch it.
+pub fn run_on(
+    scenario: &Scenario,
+    controller: ControllerKind,
+    backend: Box<dyn ServoBackend>,
+    supervision: Supervision,
+    observer: &mut dyn RunObserver,
+    stop: &AtomicBool,
+) -> Result<RunReport, SessionError> {
+    let mut controller = scenario.controller(controller)?;
+    let (out, supervisor) = match supervision {
+        Supervision::On => {
+            let mut supervised = scenario.supervised(backend)?;
+            let out = closed_loop(
+                scenario,
+                &mut supervised,
+                controller.as_mut(),
+                observer,
+                stop,
+            )?;
+            (out, Some(supervised.report()))
+        }
+        Supervision::Off => {
+            let mut bare = backend;
+            let out = closed_loop(scenario, bare.as_mut(), controller.as_mut(), observer, stop)?;
+            (out, None)
+        }
+    };
+    Ok(RunReport {
+        scenario: scenario.config.run.name.clone(),
+        cam: scenario.cam_report(),
+        summary: out.summary,
+        supervisor,
+        config: scenario.config.clone(),
+        switches: out.switches,
+    })
+}
+
+fn closed_loop(
+    scenario: &Scenario,
+    backend: &mut dyn ServoBackend,
+    controller: &mut dyn Controller,
+    observer: &mut dyn RunObserver,
+    stop: &AtomicBool,
+) -> Result<RunOutput, RunError> {
+    run_closed_loop(
+        &scenario.platform,
+        &scenario.config.kinematics,
+        &scenario.plan,
+        backend,
+        controller,
+        observer,
+        stop,
+    )
+}

@@ -1,0 +1,145 @@
+//! A run with its Rerun recording: the scene from the platform's URDF, the blueprint, the
+//! per-cycle recorder, and the file completed (a failed run's recording kept, with the failure
+//! as its last event) before the run's error is returned.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+use super::{run, RunReport, RunRequest, SessionError};
+use crate::recording::{self, RecorderOptions, RunEnd, ServeOptions, SinkOptions};
+use crate::run::{Observers, RunObserver};
+use crate::scenario::Scenario;
+
+/// Where and how to record.
+#[derive(Debug, Clone, Default)]
+pub struct RecordOptions {
+    /// The sinks.
+    pub sinks: SinkOptions,
+    /// The recorder's batching.
+    pub recorder: RecorderOptions,
+}
+
+/// What a recorded run leaves: its report (or error) and what became of the recording.
+pub struct Recorded {
+    /// The run's report, or why it failed (the recording is complete either way).
+    pub report: Result<RunReport, SessionError>,
+    /// The .rrd written, with its number of messages.
+    pub file: Option<(PathBuf, usize)>,
+    /// Cycles and master switches recorded.
+    pub cycles: usize,
+    /// Master switches recorded.
+    pub switches: usize,
+    /// Problems of the scene (URDF visuals skipped) and of the network sinks.
+    pub warnings: Vec<String>,
+    /// The server, when one is hosted: the stream stays open while this lives.
+    pub live: Option<rerun::RecordingStream>,
+    /// The hosted server's addresses.
+    pub serving: Option<ServeOptions>,
+}
+
+/// Runs `request` on `scenario` with a recording to `options.sinks`; `observer` sees every
+/// cycle too (a progress bar). `on_serving` is called once the hosted server is up, before the
+/// run starts, so a user can open the viewer and watch.
+pub fn record(
+    scenario: &Scenario,
+    request: &RunRequest,
+    options: &RecordOptions,
+    observer: &mut dyn RunObserver,
+    on_serving: &mut dyn FnMut(&ServeOptions),
+    stop: &AtomicBool,
+) -> Result<Recorded, SessionError> {
+    let platform = &scenario.platform;
+    let name = format!(
+        "{} / {}",
+        scenario.config.run.name,
+        request.controller.label()
+    );
+    let scene = recording::Scene::from_platform(platform)?;
+    let mut warnings: Vec<String> = scene
+        .skipped
+        .iter()
+        .map(|s| format!("recording: {s}"))
+        .collect();
+    let session = recording::Session::open(&options.sinks, &name)?;
+    if let Some(s) = session.serving() {
+        on_serving(s);
+    }
+    recording::blueprint::send(session.stream())?;
+    scene.log(
+        session.stream(),
+        platform,
+        &platform_info(scenario, request),
+    )?;
+    let mut recorder = recording::Recorder::new(
+        session.stream().clone(),
+        platform,
+        scene,
+        scenario.force_limits_n(),
+        options.recorder,
+    )?;
+    let report = {
+        let mut both = Observers(vec![observer, &mut recorder]);
+        run(scenario, request, &mut both, stop)
+    };
+    let end = match &report {
+        Ok(r) if r.summary.stopped_early => RunEnd::Stopped,
+        Ok(_) => RunEnd::Completed,
+        Err(e) => RunEnd::Failed(error_chain(e)),
+    };
+    recorder.finish(&end)?;
+    let (cycles, switches, _) = recorder.counts();
+    drop(recorder);
+    let serving = session.serving().cloned();
+    let finished = session.finish()?;
+    warnings.extend(finished.warnings);
+    Ok(Recorded {
+        report,
+        file: finished.file,
+        cycles,
+        switches,
+        warnings,
+        live: finished.live,
+        serving,
+    })
+}
+
+/// An error with its causes, as one line.
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
+}
+
+/// The static platform table of a recording (Markdown).
+fn platform_info(scenario: &Scenario, request: &RunRequest) -> String {
+    let p = &scenario.platform;
+    let limits = scenario.force_limits_n();
+    let mut s = format!(
+        "# SP-120: {} ({})\n\nURDF `{}`, control period {} s, {} cycles planned.\n\n\
+         | axis | guideway | stroke (m) | force limit F_max (N) | effort rating (N) | velocity rating (m/s) |\n\
+         |---|---|---|---|---|---|\n",
+        scenario.config.run.name,
+        request.controller.label(),
+        p.urdf.source,
+        scenario.plan.period_s(),
+        scenario.plan.len() - 1
+    );
+    for (i, sl) in p.sliders.iter().enumerate() {
+        s.push_str(&format!(
+            "| {} | {} | [{:.4}, {:.4}] | {:.0} | {:.0} | {:.2} |\n",
+            i + 1,
+            sl.guideway + 1,
+            sl.stroke_m[0],
+            sl.stroke_m[1],
+            limits[i],
+            sl.effort_rating_n,
+            sl.velocity_rating_m_s
+        ));
+    }
+    s
+}
