@@ -21,6 +21,7 @@ use crate::kinematics::{forward, KinematicsError, Pose};
 use crate::plan::Plan;
 use crate::platform::{Platform, AXES};
 use crate::settings::{positive, InvalidSetting};
+use crate::supervisor::Supervised;
 
 /// The `[run]` section: what a closed-loop run does.
 #[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
@@ -258,21 +259,42 @@ pub struct RunOutput {
     pub switches: Vec<MasterSwitch>,
 }
 
-/// Runs `controller` against `backend` over the whole plan, or until `stop` is set (checked
-/// once per cycle, so a signal handler can end a run cleanly).
+/// What a run drives: the backend behind the safety supervisor, whose soft start and park are
+/// phases of the run, or the bare backend.
+pub enum Drive<'a> {
+    /// Soft start after `enable`, the limits every cycle, a controlled stop and park after the
+    /// last cycle.
+    Supervised(&'a mut Supervised),
+    /// The controller writes to the backend directly (tests of the loop itself).
+    Bare(&'a mut dyn ServoBackend),
+}
+
+impl Drive<'_> {
+    fn backend(&mut self) -> &mut dyn ServoBackend {
+        match self {
+            Drive::Supervised(s) => &mut **s,
+            Drive::Bare(b) => &mut **b,
+        }
+    }
+}
+
+/// Runs `controller` against `drive` over the whole plan, or until `stop` is set (checked
+/// once per cycle, so a signal handler can end a run cleanly). The phases: configure, enable,
+/// soft start (supervised), the control cycles, stop and park (supervised), disable.
 pub fn run_closed_loop(
     platform: &Platform,
     kinematics: &KinematicsSettings,
     plan: &Plan,
-    backend: &mut dyn ServoBackend,
+    mut drive: Drive<'_>,
     controller: &mut dyn Controller,
     observer: &mut dyn RunObserver,
     stop: &AtomicBool,
 ) -> Result<RunOutput, RunError> {
     let period = plan.period_s();
-    if (backend.period_s() - period).abs() > 1e-12 {
+    let backend_s = drive.backend().period_s();
+    if (backend_s - period).abs() > 1e-12 {
         return Err(RunError::Period {
-            backend_s: backend.period_s(),
+            backend_s,
             plan_s: period,
         });
     }
@@ -284,14 +306,18 @@ pub fn run_closed_loop(
             source,
         }
     };
+    let backend = drive.backend();
     backend.configure().map_err(be(0))?;
     backend.enable().map_err(be(0))?;
-    let first = plan.sliders_at(0);
-    let start: AxisCommands = std::array::from_fn(|i| crate::axis::AxisCommand {
-        position_m: first[i],
-        ..Default::default()
-    });
-    backend.approach(&start, stop).map_err(be(0))?;
+    if let Drive::Supervised(s) = &mut drive {
+        let first = plan.sliders_at(0);
+        let start: AxisCommands = std::array::from_fn(|i| crate::axis::AxisCommand {
+            position_m: first[i],
+            ..Default::default()
+        });
+        s.soft_start(&start, stop).map_err(be(0))?;
+    }
+    let backend = drive.backend();
 
     let mut acc = Accumulator::default();
     let mut history = SetpointHistory::default();
@@ -369,7 +395,10 @@ pub fn run_closed_loop(
             .map_err(|source| RunError::Observer { cycle: k, source })?;
         written.map_err(be(k))?;
     }
-    backend.conclude(stopped_early).map_err(be(acc.n))?;
+    if let Drive::Supervised(s) = &mut drive {
+        s.stop_and_park().map_err(be(acc.n))?;
+    }
+    let backend = drive.backend();
     backend.disable().map_err(be(cycles))?;
     let mut summary = acc.finish(
         controller.name(),

@@ -244,7 +244,7 @@ fn soft_start_ramps_within_limits_then_parks_home() {
     s.configure().unwrap();
     s.enable().unwrap();
     let stop = AtomicBool::new(false);
-    s.approach(&at(&home(&p)), &stop).unwrap();
+    s.soft_start(&at(&home(&p)), &stop).unwrap();
     let sv = cfg.supervisor;
     let vmax = 1.5 * sv.velocity_fraction * sv.soft_start_velocity_fraction;
     let amax = sv.soft_start_acceleration_m_s2;
@@ -264,7 +264,7 @@ fn soft_start_ramps_within_limits_then_parks_home() {
     for i in 0..AXES {
         assert!((end[i] - home(&p)[i]).abs() < 1e-12);
     }
-    s.conclude(false).unwrap();
+    s.stop_and_park().unwrap();
 }
 
 fn emulated() -> (EmulatedDrives, Platform) {
@@ -390,7 +390,7 @@ fn lost_frames_are_counted_and_too_many_stop_the_run() {
 fn peaks_are_the_controller_s_setpoints_not_the_supervisor_s_own_ramps() {
     let (mut s, _log, p) = supervised_ideal();
     let h = home(&p);
-    s.approach(&at(&h), &AtomicBool::new(false)).unwrap();
+    s.soft_start(&at(&h), &AtomicBool::new(false)).unwrap();
     // Axis 2 follows 1 cm (1 - cos) at 2 Hz from rest at home; the run ends at full speed, so
     // the controlled stop decelerates at the supervisor's limit (20 m/s^2), far above the
     // motion's 1.6 m/s^2.
@@ -404,7 +404,7 @@ fn peaks_are_the_controller_s_setpoints_not_the_supervisor_s_own_ramps() {
         s.read().unwrap();
         sent.push(x);
     }
-    s.conclude(false).unwrap();
+    s.stop_and_park().unwrap();
     let expect = sent
         .windows(3)
         .map(|w| ((w[2][1] - 2.0 * w[1][1] + w[0][1]) / (t * t)).abs())

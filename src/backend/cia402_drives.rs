@@ -293,8 +293,8 @@ impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
         r
     }
 
-    fn cycle_health(&self) -> CycleHealth {
-        self.health
+    fn cycle_health(&self) -> Option<CycleHealth> {
+        Some(self.health)
     }
 
     fn timing(&self) -> Option<CycleTiming> {

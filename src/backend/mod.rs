@@ -18,8 +18,6 @@ mod lifecycle;
 
 pub use lifecycle::{Lifecycle, LifecycleMachine};
 
-use std::sync::atomic::AtomicBool;
-
 use crate::axis::{AxisCommands, AxisStates};
 use crate::kinematics::Pose;
 use crate::platform::AXES;
@@ -98,6 +96,9 @@ pub trait ServoBackend {
     /// position outside the stroke is refused for every axis, and nothing is applied.
     fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError>;
 
+    // Optional capabilities: a backend that has one says so; the others answer `None` (or,
+    // for the quick stop, the plain hold that every backend can do).
+
     /// Ground truth, for simulators; hardware returns `None`.
     fn truth(&self) -> Option<PlantTruth> {
         None
@@ -110,26 +111,15 @@ pub trait ServoBackend {
         self.write(hold)
     }
 
-    /// Whether the last exchange was late or brought stale feedback. Simulators are never late.
-    fn cycle_health(&self) -> CycleHealth {
-        CycleHealth::default()
+    /// Whether the last exchange was late or brought stale feedback, for a backend that
+    /// exchanges with hardware; `None` for one that cannot be late (a simulator).
+    fn cycle_health(&self) -> Option<CycleHealth> {
+        None
     }
 
     /// Cycle timing of a backend with its own real-time cycle (hardware); `None` otherwise.
     fn timing(&self) -> Option<CycleTiming> {
         None
-    }
-
-    /// Called by the run after `enable` and before the first cycle, with the plan's first
-    /// setpoints: a safety layer brings the axes there (soft start). Default: nothing.
-    fn approach(&mut self, _start: &AxisCommands, _stop: &AtomicBool) -> Result<(), BackendError> {
-        Ok(())
-    }
-
-    /// Called by the run after the last cycle, `stopped` when it ended early: a safety layer
-    /// stops all axes in a controlled way and parks them. Default: nothing.
-    fn conclude(&mut self, _stopped: bool) -> Result<(), BackendError> {
-        Ok(())
     }
 }
 

@@ -10,7 +10,7 @@ use crate::platform::{Platform, AXES};
 
 /// The six axes of a simulated plant.
 #[derive(Debug, Clone)]
-pub(crate) struct AxisBank {
+pub struct AxisBank {
     name: &'static str,
     /// The control period (s).
     pub period_s: f64,

@@ -3,10 +3,14 @@
 //! - [`model`]: the joint-space dynamics of the mechanism with the cockpit as the moving mass;
 //!   fast, for sweeps.
 //! - [`rapier`]: the closed-chain rigid-body model in rapier3d (sliders, links, cockpit).
+//!
+//! Both are backends through one implementation of the interface over the plant's step
+//! (`simulated::PlantStep`), so they cannot drift apart in what the interface promises.
 
 mod axes;
 pub mod model;
 pub mod rapier;
+mod simulated;
 
 use serde::Deserialize;
 

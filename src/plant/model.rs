@@ -18,9 +18,10 @@ use nalgebra::{Matrix6, Vector3};
 use serde::Deserialize;
 
 use super::axes::AxisBank;
+use super::simulated::PlantStep;
 use crate::axis::AxisCommand;
-use crate::axis::{AxisCommands, AxisFlags, AxisStates};
-use crate::backend::{BackendError, Lifecycle, PlantTruth, ServoBackend};
+use crate::axis::{AxisCommands, AxisFlags};
+use crate::backend::{BackendError, PlantTruth};
 use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{
     forward, inverse, inverse_unchecked, slider_rates_and_accels, InverseJacobian, Pose,
@@ -165,6 +166,16 @@ impl ModelPlant {
             command_saturated,
         })
     }
+}
+
+impl PlantStep for ModelPlant {
+    fn axes(&self) -> &AxisBank {
+        &self.axes
+    }
+
+    fn axes_mut(&mut self) -> &mut AxisBank {
+        &mut self.axes
+    }
 
     /// Advances one control period towards `target`, interpolating from the held setpoints.
     fn advance(&mut self, target: &AxisCommands) -> Result<(), String> {
@@ -211,52 +222,12 @@ impl ModelPlant {
         self.pose = fk.pose;
         self.axes.finish_period(target, flags)
     }
-}
 
-impl ServoBackend for ModelPlant {
-    fn name(&self) -> &str {
-        self.axes.name()
-    }
-
-    fn period_s(&self) -> f64 {
-        self.axes.period_s
-    }
-
-    fn lifecycle(&self) -> Lifecycle {
-        self.axes.lifecycle()
-    }
-
-    fn configure(&mut self) -> Result<(), BackendError> {
-        self.axes.machine().configure()
-    }
-
-    fn enable(&mut self) -> Result<(), BackendError> {
-        self.axes.enable()
-    }
-
-    fn disable(&mut self) -> Result<(), BackendError> {
-        self.axes.machine().disable()
-    }
-
-    fn reset_fault(&mut self) -> Result<(), BackendError> {
-        self.axes.machine().reset_fault()
-    }
-
-    fn read(&mut self) -> Result<AxisStates, BackendError> {
-        self.axes.read()
-    }
-
-    fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError> {
-        self.axes.check_write(commands)?;
-        self.advance(commands)
-            .map_err(|reason| self.axes.fault(reason))
-    }
-
-    fn truth(&self) -> Option<PlantTruth> {
-        Some(PlantTruth {
+    fn plant_truth(&self) -> PlantTruth {
+        PlantTruth {
             cockpit: self.pose,
             max_closure_error_m: 0.0,
             min_clearance_m: None,
-        })
+        }
     }
 }

@@ -17,7 +17,7 @@ pub use record::{record, RecordOptions, Recorded};
 use crate::backend::ServoBackend;
 use crate::config::Config;
 use crate::controller::{Controller, ControllerKind, MasterSwitch};
-use crate::run::{run_closed_loop, RunError, RunObserver, RunOutput, RunSummary};
+use crate::run::{run_closed_loop, Drive, RunError, RunObserver, RunOutput, RunSummary};
 use crate::scenario::{BackendChoice, CamReport, Scenario, ScenarioError};
 use crate::supervisor::SupervisorReport;
 
@@ -138,18 +138,14 @@ pub fn run_on(
     let (out, supervisor) = match supervision {
         Supervision::On => {
             let mut supervised = scenario.supervised(backend)?;
-            let out = closed_loop(
-                scenario,
-                &mut supervised,
-                controller.as_mut(),
-                observer,
-                stop,
-            )?;
+            let drive = Drive::Supervised(&mut supervised);
+            let out = closed_loop(scenario, drive, controller.as_mut(), observer, stop)?;
             (out, Some(supervised.report()))
         }
         Supervision::Off => {
             let mut bare = backend;
-            let out = closed_loop(scenario, bare.as_mut(), controller.as_mut(), observer, stop)?;
+            let drive = Drive::Bare(bare.as_mut());
+            let out = closed_loop(scenario, drive, controller.as_mut(), observer, stop)?;
             (out, None)
         }
     };
@@ -165,7 +161,7 @@ pub fn run_on(
 
 fn closed_loop(
     scenario: &Scenario,
-    backend: &mut dyn ServoBackend,
+    drive: Drive<'_>,
     controller: &mut dyn Controller,
     observer: &mut dyn RunObserver,
     stop: &AtomicBool,
@@ -174,7 +170,7 @@ fn closed_loop(
         &scenario.platform,
         &scenario.config.kinematics,
         &scenario.plan,
-        backend,
+        drive,
         controller,
         observer,
         stop,

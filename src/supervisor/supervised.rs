@@ -398,7 +398,7 @@ impl ServoBackend for Supervised {
         self.last = *commands;
         self.cycle += 1;
         // The exchange happened in this write: count its health once.
-        self.watch(self.inner.cycle_health())
+        self.watch(self.inner.cycle_health().unwrap_or_default())
     }
 
     fn truth(&self) -> Option<PlantTruth> {
@@ -409,16 +409,24 @@ impl ServoBackend for Supervised {
         self.inner.quick_stop(hold)
     }
 
-    fn cycle_health(&self) -> CycleHealth {
+    fn cycle_health(&self) -> Option<CycleHealth> {
         self.inner.cycle_health()
     }
 
     fn timing(&self) -> Option<CycleTiming> {
         self.inner.timing()
     }
+}
 
-    /// Soft start: a ramp from the measured pose to `start`, then settling there.
-    fn approach(&mut self, start: &AxisCommands, stop: &AtomicBool) -> Result<(), BackendError> {
+/// The phases of a supervised run around its control cycles.
+impl Supervised {
+    /// The run's first phase, after `enable`: soft start, a ramp from the measured pose to
+    /// `start` within the limits, then settling there. A set `stop` ends the ramp early.
+    pub fn soft_start(
+        &mut self,
+        start: &AxisCommands,
+        stop: &AtomicBool,
+    ) -> Result<(), BackendError> {
         let target: [f64; AXES] = std::array::from_fn(|i| start[i].position_m);
         if let Err(b) = self.limits.check_positions(&target) {
             return Err(self.trip_on(b));
@@ -436,8 +444,9 @@ impl ServoBackend for Supervised {
         Ok(())
     }
 
-    /// A controlled stop of all axes together, then parking.
-    fn conclude(&mut self, _stopped: bool) -> Result<(), BackendError> {
+    /// The run's last phase, after its last cycle (or a stop request): a controlled stop of
+    /// all axes together within the acceleration limit, then parking.
+    pub fn stop_and_park(&mut self) -> Result<(), BackendError> {
         self.controlling = false;
         if self.trip.is_some() || self.inner.lifecycle() != Lifecycle::Active {
             return Ok(());

@@ -38,8 +38,9 @@ mod world;
 pub use settings::{Formulation, RapierPlantSettings};
 
 use super::axes::AxisBank;
-use crate::axis::{AxisCommands, AxisFlags, AxisStates};
-use crate::backend::{BackendError, Lifecycle, PlantTruth, ServoBackend};
+use super::simulated::PlantStep;
+use crate::axis::{AxisCommands, AxisFlags};
+use crate::backend::{BackendError, PlantTruth};
 use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{inverse, InverseJacobian, Pose};
 use crate::platform::{Platform, AXES};
@@ -193,6 +194,16 @@ impl RapierPlant {
         }
         Ok(())
     }
+}
+
+impl PlantStep for RapierPlant {
+    fn axes(&self) -> &AxisBank {
+        &self.axes
+    }
+
+    fn axes_mut(&mut self) -> &mut AxisBank {
+        &mut self.axes
+    }
 
     fn advance(&mut self, target: &AxisCommands) -> Result<(), String> {
         let n = self.axes.substeps;
@@ -207,52 +218,12 @@ impl RapierPlant {
         self.sample()?;
         self.axes.finish_period(target, flags)
     }
-}
 
-impl ServoBackend for RapierPlant {
-    fn name(&self) -> &str {
-        self.axes.name()
-    }
-
-    fn period_s(&self) -> f64 {
-        self.axes.period_s
-    }
-
-    fn lifecycle(&self) -> Lifecycle {
-        self.axes.lifecycle()
-    }
-
-    fn configure(&mut self) -> Result<(), BackendError> {
-        self.axes.machine().configure()
-    }
-
-    fn enable(&mut self) -> Result<(), BackendError> {
-        self.axes.enable()
-    }
-
-    fn disable(&mut self) -> Result<(), BackendError> {
-        self.axes.machine().disable()
-    }
-
-    fn reset_fault(&mut self) -> Result<(), BackendError> {
-        self.axes.machine().reset_fault()
-    }
-
-    fn read(&mut self) -> Result<AxisStates, BackendError> {
-        self.axes.read()
-    }
-
-    fn write(&mut self, commands: &AxisCommands) -> Result<(), BackendError> {
-        self.axes.check_write(commands)?;
-        self.advance(commands)
-            .map_err(|reason| self.axes.fault(reason))
-    }
-
-    fn truth(&self) -> Option<PlantTruth> {
-        Some(PlantTruth {
+    fn plant_truth(&self) -> PlantTruth {
+        PlantTruth {
             cockpit: self.pose,
             max_closure_error_m: self.closure_m,
             min_clearance_m: Some(self.clearance_m),
-        })
+        }
     }
 }
