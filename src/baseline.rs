@@ -3,7 +3,8 @@
 //! compared with a tolerance. What `sp120 regress` and the regression test use.
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
@@ -193,22 +194,46 @@ impl Baseline {
     }
 }
 
-/// Runs every controller of `kinds` on `scenario`, supervised, and returns their baseline
-/// metrics with the full reports.
+/// Runs every controller of `kinds` on `scenario`, supervised, on all cores (one run per
+/// core at a time), and returns their reports in the order of `kinds`. Each run is
+/// independent, so the numbers do not depend on the parallelism; only the controller's
+/// wall-clock cycle time does.
 pub fn measure(
     scenario: &Scenario,
     kinds: &[ControllerKind],
 ) -> Result<Vec<RunReport>, SessionError> {
-    let stop = AtomicBool::new(false);
-    kinds
-        .iter()
-        .map(|&k| {
-            session::run(
-                scenario,
-                &RunRequest::new(scenario).controller(k),
-                &mut NoObserver,
-                &stop,
-            )
+    let jobs = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(kinds.len())
+        .max(1);
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<RunReport, SessionError>>>> =
+        kinds.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                let stop = AtomicBool::new(false);
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&kind) = kinds.get(i) else {
+                        break;
+                    };
+                    let request = RunRequest::new(scenario).controller(kind);
+                    let report = session::run(scenario, &request, &mut NoObserver, &stop);
+                    if let Ok(mut slot) = slots[i].lock() {
+                        *slot = Some(report);
+                    }
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|slot| {
+            slot.into_inner()
+                .ok()
+                .flatten()
+                .expect("every run of the pool left its result")
         })
         .collect()
 }

@@ -13,11 +13,34 @@
 //!
 //! Nothing flows backwards except axis states.
 //!
-//! - [`platform`]: geometry and inertia loaded from `urdf/sp120.urdf` and the config: the one
-//!   source of truth.
-//! - [`kinematics`]: inverse kinematics (Eq. 13-15), the Jacobian (Eq. 16-27), forward kinematics.
-//! - [`loads`]: joint loads `tau = J^T F` (Eq. 28).
-//! - [`config`]: the one parameter file, `assets/sp120.toml`, and overlays on it.
+//! The modules are layered (README.md, "How it is built", holds the table and
+//! `tests/layers.rs` enforces it): leaves first ([`settings`], [`pose`], [`cam`], [`signal`]),
+//! then [`platform`], [`kinematics`], [`loads`], [`motion`], [`plan`], [`controller`],
+//! [`backend`], [`supervisor`], [`plant`], [`run`], [`config`] (which only composes each
+//! module's settings section), [`scenario`], [`recording`] and [`report`], and last
+//! [`session`], the one entry point of a closed-loop run:
+//!
+//! ```no_run
+//! use std::sync::atomic::AtomicBool;
+//! use sp120::config::ConfigSources;
+//! use sp120::platform::Platform;
+//! use sp120::run::NoObserver;
+//! use sp120::scenario::Scenario;
+//! use sp120::session::{self, RunRequest};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let config = ConfigSources::new()
+//!     .scenario_file("assets/scenarios/sinusoid.toml".as_ref())?
+//!     .set("servo.force_limit_n=750")?
+//!     .resolve()?;
+//! let platform = Platform::shipped(&config.platform)?;
+//! let scenario = Scenario::build(config, platform)?;
+//! let stop = AtomicBool::new(false);
+//! let report = session::run(&scenario, &RunRequest::new(&scenario), &mut NoObserver, &stop)?;
+//! println!("RMS roll {:.3e} rad", report.summary.rms_attitude_error_rad.roll);
+//! # Ok(())
+//! # }
+//! ```
 //!
 //! Units are SI and radians throughout. Vectors name their frame: `_base` for the base frame O,
 //! `_cockpit` for the cockpit frame G, `_guideway` for a guideway frame S_k.

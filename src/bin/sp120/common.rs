@@ -14,6 +14,13 @@ pub struct ModelArgs {
     /// The platform URDF (default: the shipped urdf/sp120.urdf, built in).
     #[arg(long, value_name = "FILE")]
     pub urdf: Option<PathBuf>,
+    #[command(flatten)]
+    pub layers: LayerArgs,
+}
+
+/// The configuration layers a command adds to the shipped defaults.
+#[derive(Debug, Args, Clone, Default)]
+pub struct LayerArgs {
     /// A config overlay: TOML holding only the keys it changes (see assets/sp120.toml). Applied
     /// after the scenario; repeat it to apply several in order.
     #[arg(long, value_name = "FILE")]
@@ -27,6 +34,27 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The configuration layers: `scenario` (if any), then every `--config`, then every `--set`.
     /// A command adds its explicit flags on top.
+    pub fn sources(&self, scenario: Scenario<'_>) -> anyhow::Result<ConfigSources> {
+        self.layers.sources(scenario)
+    }
+
+    /// The configuration without a scenario: shipped defaults, `--config`, `--set`.
+    pub fn config(&self) -> anyhow::Result<Config> {
+        self.layers.config()
+    }
+
+    /// The platform model for `config`.
+    pub fn platform(&self, config: &Config) -> anyhow::Result<Platform> {
+        match &self.urdf {
+            Some(path) => Platform::from_urdf_file(path, &config.platform)
+                .with_context(|| format!("loading the platform from {}", path.display())),
+            None => Ok(Platform::shipped(&config.platform)?),
+        }
+    }
+}
+
+impl LayerArgs {
+    /// The configuration layers: `scenario` (if any), then every `--config`, then every `--set`.
     pub fn sources(&self, scenario: Scenario<'_>) -> anyhow::Result<ConfigSources> {
         let mut sources = ConfigSources::new();
         sources = match scenario {
@@ -48,15 +76,6 @@ impl ModelArgs {
     /// The configuration without a scenario: shipped defaults, `--config`, `--set`.
     pub fn config(&self) -> anyhow::Result<Config> {
         Ok(self.sources(Scenario::None)?.resolve()?)
-    }
-
-    /// The platform model for `config`.
-    pub fn platform(&self, config: &Config) -> anyhow::Result<Platform> {
-        match &self.urdf {
-            Some(path) => Platform::from_urdf_file(path, &config.platform)
-                .with_context(|| format!("loading the platform from {}", path.display())),
-            None => Ok(Platform::shipped(&config.platform)?),
-        }
     }
 }
 
@@ -129,4 +148,19 @@ pub fn timing_flags(
         sources = sources.flag("--rate", "run.control_period_s", Float(1.0 / r));
     }
     Ok(sources)
+}
+
+/// A progress bar over `len` steps of `unit` (" cycles", or "" for plain steps) with its ETA,
+/// shown only when stderr is a terminal.
+pub fn progress_bar(len: usize, label: &str, unit: &str) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(len as u64);
+        let template = format!("{{prefix:>12}} [{{bar:30}}] {{pos}}/{{len}}{unit} ({{eta}})");
+        if let Ok(style) = indicatif::ProgressStyle::with_template(&template) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_prefix(label.to_string());
+        bar
+    })
 }

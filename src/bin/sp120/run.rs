@@ -1,10 +1,9 @@
 //! `sp120 run`: one closed-loop run of a scenario, headless.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use sp120::backend::drives::DriveDescription;
 use sp120::config::ConfigSources;
 use sp120::run::{CycleFrame, RunObserver};
@@ -98,17 +97,9 @@ pub struct Progress {
 impl Progress {
     /// A bar over `cycles` cycles, shown only when stderr is a terminal.
     pub fn new(cycles: usize, label: &str) -> Self {
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new(cycles as u64);
-            if let Ok(style) =
-                ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} cycles ({eta})")
-            {
-                bar.set_style(style.progress_chars("=> "));
-            }
-            bar.set_prefix(label.to_string());
-            bar
-        });
-        Self { bar }
+        Self {
+            bar: crate::common::progress_bar(cycles, label, " cycles"),
+        }
     }
 
     /// Finishes and clears the bar.

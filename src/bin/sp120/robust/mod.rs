@@ -1,21 +1,25 @@
 //! `sp120 robust`: Tables 1 and 2 of Section 4.2 beside the paper's values, the curves of
 //! Figs. 10-11, and the Fig. 17 robustness verification.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use serde::Serialize;
-use sp120::config::Config;
 use sp120::report::plot::{write_png, LinePlot, Scale, Series};
 use sp120::robust::{
     analyze_gain, gain_for_damping_ratio, mu_curve, paper, sigma_curve, sigma_peak_on_grid, sup_mu,
     verify, AnalysisOptions, Channel, Crossing, FrequencyGrid, GainReport, MuStructure,
     RobustParams, SliderModel, Verification, VerifyServo,
 };
+
+mod plots;
+mod print;
+
+use plots::write_plots;
+use print::{print_tables, print_verify};
 
 /// Exit status of `--verify` when robust performance does not hold for a checked gain.
 pub const EXIT_NOT_ROBUST: u8 = 2;
@@ -41,9 +45,8 @@ pub struct RobustArgs {
     /// hold, and which is the largest gain that keeps it. Exits with status 2 if it does not hold.
     #[arg(long)]
     pub verify: bool,
-    /// A config overlay: TOML holding only the keys it changes (see assets/sp120.toml).
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub layers: crate::common::LayerArgs,
 }
 
 /// The model constants a run used.
@@ -139,8 +142,7 @@ struct VerifyReport {
 
 /// Runs `sp120 robust`.
 pub fn run(args: &RobustArgs) -> anyhow::Result<ExitCode> {
-    let overlays: Vec<PathBuf> = args.config.iter().cloned().collect();
-    let config = Config::with_overlays(&overlays)?;
+    let config = args.layers.config()?;
     let settings = &config.robust;
     let gains = args.ka.as_deref().map(parse_gains).transpose()?;
     if let Some(m) = args.m_high {
@@ -187,7 +189,8 @@ pub fn run(args: &RobustArgs) -> anyhow::Result<ExitCode> {
     } else {
         0
     };
-    let bar = progress(params.gains_ka_v_per_m.len() + 1 + figures, "robust");
+    let bar =
+        crate::common::progress_bar(params.gains_ka_v_per_m.len() + 1 + figures, "robust", "");
     let report = tables(
         &params,
         &settings.analysis,
@@ -228,20 +231,6 @@ fn parse_gains(text: &str) -> anyhow::Result<Vec<f64>> {
         })
         .collect::<anyhow::Result<Vec<f64>>>()?;
     Ok(values)
-}
-
-/// A progress bar on a terminal, nothing otherwise.
-fn progress(len: usize, what: &str) -> Option<ProgressBar> {
-    std::io::stderr().is_terminal().then(|| {
-        let bar = ProgressBar::new(len as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos}/{len} ({eta})")
-                .expect("static template")
-                .progress_chars("=> "),
-        );
-        bar.set_prefix(what.to_string());
-        bar
-    })
 }
 
 /// The paper's value at `ka` from a table indexed like [`paper::GAINS_KA`].
@@ -310,260 +299,6 @@ fn tables(
     })
 }
 
-/// Figs. 10-11 for every gain: sigma_bar of the whole G1 and of the Table 1 channel, mu (upper
-/// bound, one curve per gain), and per gain the mu bounds side by side.
-fn write_plots(
-    dir: &Path,
-    params: &RobustParams,
-    options: &AnalysisOptions,
-    bar: Option<&ProgressBar>,
-) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let omegas = options.grid.omegas()?;
-    let freq = "frequency w [rad/s]";
-    let mut fig10 = LinePlot::new(
-        "Fig. 10: sigma_bar(G1(jw)), whole 3x3 G1 of Eq. 34b",
-        freq,
-        "largest singular value [-]",
-    )
-    .x_scale(Scale::Log10)
-    .y_scale(Scale::Log10);
-    let mut fig10_channel = LinePlot::new(
-        "Fig. 10: sigma_bar(G1(jw)), channel [w1, y_r] -> [z1, y]",
-        freq,
-        "largest singular value [-]",
-    )
-    .x_scale(Scale::Log10)
-    .y_scale(Scale::Log10);
-    let structure_name = match options.structure {
-        MuStructure::RobustStability => "Delta = diag(delta_m, delta_c)",
-        MuStructure::RobustPerformance => "Delta = diag(delta_m, delta_c, delta_p)",
-    };
-    let mut fig11 = LinePlot::new(
-        format!("Fig. 11: mu(G1(jw)) upper bound, {structure_name}"),
-        freq,
-        "mu upper bound [-]",
-    )
-    .x_scale(Scale::Log10);
-    let mut per_gain = Vec::new();
-    for &ka in &params.gains_ka_v_per_m {
-        let model = SliderModel::new(params, ka)?;
-        let label = format!("K_a = {ka} V/m");
-        let sigma = sigma_curve(&model.g1()?, &omegas)?;
-        fig10 = fig10.series(Series::line(
-            &label,
-            sigma.iter().map(|p| (p.omega_rad_s, p.sigma_max)).collect(),
-        ));
-        let sigma = sigma_curve(&model.channel(Channel::MassTracking)?, &omegas)?;
-        fig10_channel = fig10_channel.series(Series::line(
-            &label,
-            sigma.iter().map(|p| (p.omega_rad_s, p.sigma_max)).collect(),
-        ));
-        let mu = mu_curve(&model, options.structure, &omegas)?;
-        fig11 = fig11.series(Series::line(
-            &label,
-            mu.iter().map(|p| (p.omega_rad_s, p.upper)).collect(),
-        ));
-        let mut detail = LinePlot::new(
-            format!("mu(G1(jw)) at K_a = {ka} V/m, {structure_name}"),
-            freq,
-            "mu [-]",
-        )
-        .x_scale(Scale::Log10)
-        .series(Series::line(
-            "upper bound (D-scaling)",
-            mu.iter().map(|p| (p.omega_rad_s, p.upper)).collect(),
-        ))
-        .series(Series::points(
-            "lower bound (power iteration)",
-            mu.iter()
-                .step_by(10)
-                .map(|p| (p.omega_rad_s, p.lower))
-                .collect(),
-        ));
-        let real: Vec<(f64, f64)> = mu
-            .iter()
-            .filter_map(|p| p.real.map(|r| (p.omega_rad_s, r)))
-            .collect();
-        if !real.is_empty() {
-            detail = detail.series(Series::line("real delta_m, delta_c (exact)", real));
-        }
-        per_gain.push((format!("fig11_mu_ka_{ka}.png"), detail));
-    }
-    let mut files = vec![
-        ("fig10_sigma_g1.png".to_string(), fig10),
-        ("fig10_sigma_w1yr_z1y.png".to_string(), fig10_channel),
-        ("fig11_mu.png".to_string(), fig11),
-    ];
-    files.extend(per_gain);
-    for (name, plot) in &files {
-        let path = dir.join(name);
-        write_png(plot, &path).with_context(|| format!("writing {}", path.display()))?;
-        if let Some(b) = bar {
-            b.inc(1);
-        }
-    }
-    Ok(())
-}
-
-fn fmt_omega(w: f64) -> String {
-    if w.is_infinite() {
-        "inf".into()
-    } else if w == 0.0 {
-        "0 (DC)".into()
-    } else {
-        format!("{w:.4e}")
-    }
-}
-
-/// `x` with three significant digits, as Table 1 prints its bandwidths.
-fn three_significant(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return x.to_string();
-    }
-    let decimals = (2 - x.abs().log10().floor() as i32).max(0) as usize;
-    format!("{x:.decimals$}")
-}
-
-fn fmt_opt(v: Option<f64>, digits: usize) -> String {
-    match v {
-        Some(v) => format!("{v:.digits$}"),
-        None => "-".into(),
-    }
-}
-
-fn fmt_crossing(c: &Crossing) -> String {
-    match c {
-        Crossing::At(m) => format!("{m:.1}"),
-        Crossing::NotReached(limit) => format!("> {limit:.3e}"),
-        Crossing::AtStart(start) => format!("<= {start:.1}"),
-    }
-}
-
-fn print_tables(r: &TablesReport, table1_grid: &FrequencyGrid, plot_dir: Option<&Path>) {
-    let p = &r.model.params;
-    println!(
-        "One slider of Section 4.2 (Eq. 34a): K_c = {} N/V, K_n = {} V s/m, m in [{}, {}] kg \
-         (m_bar = {}, Delta_m = {}), c in [{}, {}] kg/s (c_bar = {}, Delta_c = {})",
-        p.k_c_n_per_v,
-        p.k_n_v_s_per_m,
-        p.m_low_kg,
-        p.m_high_kg,
-        r.model.m_bar_kg,
-        r.model.delta_m_kg,
-        p.c_low_kg_per_s,
-        p.c_high_kg_per_s,
-        r.model.c_bar_kg_per_s,
-        r.model.delta_c_kg_per_s
-    );
-    if !r.model.paper_table1_applies {
-        println!(
-            "(the paper's Table 1 values are for m_H = 250 kg and its constants: not shown{})",
-            if r.model.paper_table2_applies {
-                "; Table 2 is"
-            } else {
-                ""
-            }
-        );
-    }
-    let paper = |row: &GainRow, f: fn(&PaperRow) -> Option<f64>| row.paper.as_ref().and_then(f);
-    println!(
-        "\nTable 1, row 1: ||G1||_inf (m_H = {} kg)\n{:>8} {:>12} {:>12} {:>14} {:>12}",
-        p.m_high_kg, "K_a", "whole G1", "at w", "[w1,y_r]->", "paper"
-    );
-    println!(
-        "{:>8} {:>12} {:>12} {:>14} {:>12}",
-        "[V/m]", "(Hamilt.)", "[rad/s]", "[z1,y] (grid)", ""
-    );
-    for row in &r.gains {
-        let g = &row.report;
-        println!(
-            "{:>8} {:>12.6} {:>12} {:>14.6} {:>12}",
-            g.ka,
-            g.hinf_norm,
-            fmt_omega(g.omega_at_hinf_peak_rad_s),
-            row.hinf_norm_table1_grid,
-            fmt_opt(paper(row, |p| p.hinf_norm), 6)
-        );
-    }
-    println!(
-        "  grid: {} points log-spaced over [{:e}, {:e}] rad/s, unrefined",
-        table1_grid.points, table1_grid.omega_min_rad_s, table1_grid.omega_max_rad_s
-    );
-    let structure = match r.structure {
-        MuStructure::RobustStability => "Delta = diag(delta_m, delta_c), complex",
-        MuStructure::RobustPerformance => "Delta = diag(delta_m, delta_c, delta_p), complex",
-    };
-    println!(
-        "\nTable 1, row 2: sup_w mu(G1(jw)), {structure}\n{:>8} {:>10} {:>10} {:>10} {:>12} {:>10}",
-        "K_a", "upper", "lower", "real", "at w", "paper"
-    );
-    for row in &r.gains {
-        let g = &row.report;
-        println!(
-            "{:>8} {:>10.6} {:>10.6} {:>10} {:>12} {:>10}",
-            g.ka,
-            g.sup_mu_upper,
-            g.sup_mu_lower,
-            fmt_opt(g.sup_mu_real_upper, 6),
-            fmt_omega(g.omega_at_peak_rad_s),
-            fmt_opt(paper(row, |p| p.sup_mu), 6)
-        );
-    }
-    println!(
-        "\nTable 1, row 3: bandwidth sqrt(K_c K_a / m_bar) [rad/s], damping ratio\n\
-         {:>8} {:>10} {:>10} {:>12} {:>10}",
-        "K_a", "bandwidth", "paper", "-3 dB [rad/s]", "zeta"
-    );
-    for row in &r.gains {
-        let g = &row.report;
-        println!(
-            "{:>8} {:>10.6} {:>10} {:>12.5} {:>10.5}",
-            g.ka,
-            g.bandwidth_rad_s,
-            paper(row, |p| p.bandwidth_rad_s)
-                .map(three_significant)
-                .unwrap_or_else(|| "-".into()),
-            g.bandwidth_3db_rad_s,
-            g.damping_ratio
-        );
-    }
-    println!(
-        "\nTable 2: critical m_H [kg] at which sup mu reaches 1 (m_L = {} kg)\n{:>8} {:>14} {:>10}",
-        p.m_low_kg, "K_a", "computed", "paper"
-    );
-    for row in &r.gains {
-        let g = &row.report;
-        println!(
-            "{:>8} {:>14} {:>10}",
-            g.ka,
-            fmt_crossing(&g.critical_m_high_search),
-            fmt_opt(paper(row, |p| p.critical_m_high_kg), 1)
-        );
-    }
-    let d = &r.damping_example;
-    println!(
-        "\nDamping ratio {}: K_a = {:.4} V/m{}; sup mu there = {:.6} (lower {:.6}){}",
-        d.target_damping_ratio,
-        d.ka,
-        d.paper_ka
-            .map(|k| format!(" (paper: {k})"))
-            .unwrap_or_default(),
-        d.sup_mu_upper,
-        d.sup_mu_lower,
-        d.paper_sup_mu
-            .map(|m| format!(" (paper: {m})"))
-            .unwrap_or_default()
-    );
-    println!(
-        "\nSee README.md, \"Robustness (Section 4)\", for why the sup mu row, Table 2 and the \
-         example differ from the paper."
-    );
-    if let Some(dir) = plot_dir {
-        println!("Figures 10-11 written to {}", dir.display());
-    }
-}
-
 fn run_verify(
     args: &RobustArgs,
     params: &RobustParams,
@@ -572,7 +307,7 @@ fn run_verify(
     options: &AnalysisOptions,
 ) -> anyhow::Result<ExitCode> {
     let model = ModelFacts::new(params);
-    let bar = progress(gains.len(), "verify");
+    let bar = crate::common::progress_bar(gains.len(), "verify", "");
     let mut verifications = Vec::new();
     for &ka in gains {
         let v = verify(params, ka, options).with_context(|| format!("verifying K_a = {ka}"))?;
@@ -613,63 +348,4 @@ fn run_verify(
     } else {
         ExitCode::from(EXIT_NOT_ROBUST)
     })
-}
-
-fn print_verify(r: &VerifyReport, options: &AnalysisOptions) {
-    let p = &r.model.params;
-    let source = match r.servo {
-        VerifyServo::Servo => "the [servo] section written as Eq. 34a",
-        VerifyServo::Model => "[robust.model]",
-    };
-    println!("Robustness verification (Fig. 17) of {source}:");
-    println!(
-        "  1. plant: K_c = {} N/V, K_n = {} V s/m, m in [{}, {}] kg, c in [{}, {}] kg/s",
-        p.k_c_n_per_v,
-        p.k_n_v_s_per_m,
-        p.m_low_kg,
-        p.m_high_kg,
-        p.c_low_kg_per_s,
-        p.c_high_kg_per_s
-    );
-    for row in &r.verifications {
-        let v = &row.verification;
-        println!("  K_a = {} V/m:", v.ka);
-        println!(
-            "  2. nominal loop stable: zeta = {:.5}, bandwidth sqrt(K_c K_a / m_bar) = {:.5} rad/s",
-            v.damping_ratio, v.bandwidth_rad_s
-        );
-        println!(
-            "  3. sup mu = {:.6} (lower bound {:.6}) at w = {} rad/s{}",
-            v.sup_mu_upper,
-            v.sup_mu_lower,
-            fmt_omega(v.omega_at_peak_rad_s),
-            row.paper_sup_mu
-                .map(|m| format!(" (paper: {m})"))
-                .unwrap_or_default()
-        );
-        println!(
-            "  4. robust performance {} (sup mu {} 1; the intervals could be scaled by {:.4})",
-            if v.robust { "HOLDS" } else { "DOES NOT HOLD" },
-            if v.robust { "<" } else { ">=" },
-            v.stability_margin
-        );
-        let limit = match v.gain_limit {
-            Crossing::At(k) => format!("K_a = {k:.6} V/m"),
-            Crossing::NotReached(k) => format!(
-                "none found: sup mu stays below 1 up to K_a = {k} V/m \
-                 ([robust.analysis] ka_search_max_v_per_m)"
-            ),
-            Crossing::AtStart(k) => format!(
-                "none: sup mu >= 1 already at K_a = {k} V/m \
-                 ([robust.analysis] ka_search_min_v_per_m)"
-            ),
-        };
-        println!("  5. largest gain keeping sup mu < 1: {limit}");
-    }
-    if options.structure == MuStructure::RobustStability {
-        println!(
-            "  (two scalar blocks: the D-scaling bound is mu itself, so sup mu < 1 is necessary \
-             and sufficient)"
-        );
-    }
 }
