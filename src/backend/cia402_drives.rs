@@ -15,19 +15,43 @@ use crate::axis::{AxisCommands, AxisFlags, AxisState, AxisStates};
 use crate::cia402::{objects, AxisDriver, DriveState, Inputs, Outputs, PdoMapping, Target};
 use crate::platform::{Platform, AXES};
 
+/// Why a bus of drives failed to start or to exchange a cycle.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BusError {
+    /// A drive refused a start-up SDO write.
+    #[error("axis {axis}: start-up SDO write: {source}")]
+    Sdo {
+        /// The axis (1-based).
+        axis: usize,
+        /// The drive's abort.
+        source: crate::cia402::SdoAbort,
+    },
+    /// A process-data image did not fit the mapping.
+    #[error("axis {axis}: {source}")]
+    Pdo {
+        /// The axis (1-based).
+        axis: usize,
+        /// Why.
+        source: crate::cia402::PdoError,
+    },
+    /// The EtherCAT MainDevice or its cycle thread reported a failure.
+    #[error("{0}")]
+    Master(String),
+}
+
 /// What a bus of six CiA 402 drives must do; drives are in slider order.
 pub trait ProcessBus {
     /// A short name (`emulated`, `ethercat`).
     fn name(&self) -> &str;
     /// Brings the bus up (checks it against the description, maps the PDOs, CSP mode) and
     /// starts the cyclic exchange.
-    fn start(&mut self, description: &DriveDescription, period_s: f64) -> Result<(), String>;
+    fn start(&mut self, description: &DriveDescription, period_s: f64) -> Result<(), BusError>;
     /// One cycle: sends each drive its RxPDO image and returns with its TxPDO image.
     fn exchange(
         &mut self,
         outputs: &[Vec<u8>; AXES],
         inputs: &mut [Vec<u8>; AXES],
-    ) -> Result<CycleHealth, String>;
+    ) -> Result<CycleHealth, BusError>;
     /// Cycle timing, for a bus with its own real-time thread.
     fn timing(&self) -> Option<CycleTiming> {
         None
@@ -99,7 +123,7 @@ impl<B: ProcessBus> Cia402Drives<B> {
         self.health = self
             .bus
             .exchange(&self.out_bytes, &mut self.in_bytes)
-            .map_err(|e| self.err(e))?;
+            .map_err(|e| self.err(e.to_string()))?;
         for i in 0..AXES {
             self.inputs[i] = self
                 .mapping
@@ -185,7 +209,7 @@ impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
             return Err(self.lifecycle.refuse("configure"));
         }
         let (d, t) = (self.description.clone(), self.period_s);
-        self.bus.start(&d, t).map_err(|e| self.err(e))?;
+        self.bus.start(&d, t).map_err(|e| self.err(e.to_string()))?;
         // One exchange with the drives disabled, for their states and positions.
         for o in &mut self.outputs {
             o.controlword = crate::cia402::words::control::DISABLE_VOLTAGE;

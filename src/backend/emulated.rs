@@ -4,7 +4,7 @@
 //! axes carry only their slider's moving mass (no cockpit, no gravity), so it says nothing about
 //! the mechanism's dynamics.
 
-use super::cia402_drives::{Cia402Drives, ProcessBus};
+use super::cia402_drives::{BusError, Cia402Drives, ProcessBus};
 use super::drives::DriveDescription;
 use super::{BackendError, CycleHealth};
 use crate::cia402::{EmulatedDrive, EmulatedDriveParams, InjectedFault, PdoMapping};
@@ -47,13 +47,16 @@ impl ProcessBus for EmulatedBus {
         "emulated"
     }
 
-    fn start(&mut self, description: &DriveDescription, period_s: f64) -> Result<(), String> {
+    fn start(&mut self, description: &DriveDescription, period_s: f64) -> Result<(), BusError> {
         self.period_s = period_s;
         self.mapping = description.pdo.clone();
         for (i, d) in self.drives.iter_mut().enumerate() {
             for w in description.startup_sdos(i, period_s) {
                 d.sdo_write(w.index, w.sub, &w.value)
-                    .map_err(|e| format!("axis {}: SDO write: {e}", i + 1))?;
+                    .map_err(|source| BusError::Sdo {
+                        axis: i + 1,
+                        source,
+                    })?;
             }
         }
         Ok(())
@@ -63,12 +66,15 @@ impl ProcessBus for EmulatedBus {
         &mut self,
         outputs: &[Vec<u8>; AXES],
         inputs: &mut [Vec<u8>; AXES],
-    ) -> Result<CycleHealth, String> {
+    ) -> Result<CycleHealth, BusError> {
         let mut health = CycleHealth::default();
         for (i, d) in self.drives.iter_mut().enumerate() {
             let fresh = d
                 .exchange(&self.mapping, &outputs[i], &mut inputs[i], self.period_s)
-                .map_err(|e| format!("axis {}: {e}", i + 1))?;
+                .map_err(|source| BusError::Pdo {
+                    axis: i + 1,
+                    source,
+                })?;
             health.stale_feedback |= !fresh;
         }
         Ok(health)

@@ -11,6 +11,38 @@ use super::objects;
 use super::pdo::{Inputs, PdoError, PdoMapping};
 use super::words::{control, decode_command, encode_state, status, Command, DriveState};
 
+/// A drive's refusal of an object access over the mailbox: the CiA 301 SDO abort.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("SDO abort {code:#010x} on object {index:#06x}:{sub}: {}", SdoAbort::meaning(*code))]
+pub struct SdoAbort {
+    /// The object.
+    pub index: u16,
+    /// Its subindex.
+    pub sub: u8,
+    /// The abort code (CiA 301, Table 22).
+    pub code: u32,
+}
+
+impl SdoAbort {
+    /// "Object does not exist in the object dictionary."
+    pub const NO_OBJECT: u32 = 0x0602_0000;
+
+    /// What the common abort codes mean.
+    pub fn meaning(code: u32) -> &'static str {
+        match code {
+            0x0601_0000 => "unsupported access to an object",
+            0x0601_0002 => "attempt to write a read-only object",
+            Self::NO_OBJECT => "object does not exist in the object dictionary",
+            0x0604_0041 => "object cannot be mapped to the PDO",
+            0x0607_0010 => "data type does not match",
+            0x0609_0011 => "subindex does not exist",
+            0x0609_0030 => "value range of parameter exceeded",
+            0x0800_0022 => "data cannot be transferred because of the present device state",
+            _ => "see CiA 301",
+        }
+    }
+}
+
 /// Error code 0x603F of a following error (CiA 402: 0x8611).
 pub const ERROR_FOLLOWING: u16 = 0x8611;
 /// Error code of a limit switch, in the manufacturer-specific range (0xFF00-0xFFFF) as drives
@@ -115,7 +147,7 @@ impl EmulatedDrive {
     }
 
     /// Writes an object over the mailbox (SDO download); values are little-endian.
-    pub fn sdo_write(&mut self, index: u16, sub: u8, value: &[u8]) -> Result<(), String> {
+    pub fn sdo_write(&mut self, index: u16, sub: u8, value: &[u8]) -> Result<(), SdoAbort> {
         let mut w = [0u8; 4];
         let n = value.len().min(4);
         w[..n].copy_from_slice(&value[..n]);
@@ -129,7 +161,13 @@ impl EmulatedDrive {
             (objects::QUICK_STOP_OPTION | objects::INTERPOLATION_PERIOD, _)
             | (objects::SM2_ASSIGN | objects::SM3_ASSIGN, _)
             | (objects::RXPDO_MAPPING | objects::TXPDO_MAPPING, _) => {}
-            _ => return Err(format!("object {index:#06x}:{sub} does not exist")),
+            _ => {
+                return Err(SdoAbort {
+                    index,
+                    sub,
+                    code: SdoAbort::NO_OBJECT,
+                })
+            }
         }
         Ok(())
     }
@@ -311,5 +349,41 @@ impl EmulatedDrive {
             mode_display: self.mode,
             digital_inputs: if self.limit_tripped { 0b10 } else { 0 },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unknown_object_is_refused_with_the_cia301_abort_naming_it() {
+        let mut d = EmulatedDrive::new(
+            EmulatedDriveParams {
+                bandwidth_hz: 20.0,
+                max_accel_counts_s2: 1e9,
+                quick_stop_decel_counts_s2: 1e9,
+                rated_torque_per_accel: 1e-6,
+                limits_counts: [-1e6, 1e6],
+                substeps: 4,
+            },
+            0,
+        );
+        let e = d.sdo_write(0x60FD, 0, &[0, 0, 0, 0]).unwrap_err();
+        assert_eq!(
+            e,
+            SdoAbort {
+                index: 0x60FD,
+                sub: 0,
+                code: SdoAbort::NO_OBJECT
+            }
+        );
+        let text = e.to_string();
+        assert!(
+            text.contains("0x06020000") && text.contains("0x60fd:0"),
+            "{text}"
+        );
+        assert!(text.contains("does not exist"), "{text}");
+        d.sdo_write(objects::MODES_OF_OPERATION, 0, &[8]).unwrap();
     }
 }

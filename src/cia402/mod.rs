@@ -14,7 +14,7 @@ pub mod master;
 pub mod pdo;
 pub mod words;
 
-pub use emulated::{EmulatedDrive, EmulatedDriveParams, InjectedFault};
+pub use emulated::{EmulatedDrive, EmulatedDriveParams, InjectedFault, SdoAbort};
 pub use master::{AxisDriver, Cia402Error, Target};
 pub use pdo::{Inputs, Outputs, PdoEntry, PdoError, PdoMapping};
 pub use words::{decode_state, DriveState};

@@ -15,7 +15,7 @@ use ethercrab::{DcSync, DefaultLock, MainDevice, SubDeviceGroup};
 use futures_lite::future::block_on;
 
 use super::{open, rt, EthercatError, MAX_SUBDEVICES, PDI_LEN};
-use crate::backend::cia402_drives::ProcessBus;
+use crate::backend::cia402_drives::{BusError, ProcessBus};
 use crate::backend::drives::DriveDescription;
 use crate::backend::{CycleHealth, CycleTiming};
 use crate::platform::AXES;
@@ -91,7 +91,26 @@ impl ProcessBus for EthercatBus {
         "ethercat"
     }
 
-    fn start(&mut self, d: &DriveDescription, period_s: f64) -> Result<(), String> {
+    fn start(&mut self, d: &DriveDescription, period_s: f64) -> Result<(), BusError> {
+        self.start_cycle(d, period_s).map_err(BusError::Master)
+    }
+
+    fn exchange(
+        &mut self,
+        outputs: &[Vec<u8>; AXES],
+        inputs: &mut [Vec<u8>; AXES],
+    ) -> Result<CycleHealth, BusError> {
+        self.exchange_cycle(outputs, inputs)
+            .map_err(BusError::Master)
+    }
+
+    fn timing(&self) -> Option<CycleTiming> {
+        self.cycle_timing()
+    }
+}
+
+impl EthercatBus {
+    fn start_cycle(&mut self, d: &DriveDescription, period_s: f64) -> Result<(), String> {
         self.period_s = period_s;
         let transition = Duration::from_secs_f64(d.bus.transition_timeout_s);
         let (priority, cpus) = (d.bus.realtime_priority, d.bus.cpus.clone());
@@ -130,7 +149,7 @@ impl ProcessBus for EthercatBus {
         }
     }
 
-    fn exchange(
+    fn exchange_cycle(
         &mut self,
         outputs: &[Vec<u8>; AXES],
         inputs: &mut [Vec<u8>; AXES],
@@ -165,7 +184,7 @@ impl ProcessBus for EthercatBus {
         })
     }
 
-    fn timing(&self) -> Option<CycleTiming> {
+    fn cycle_timing(&self) -> Option<CycleTiming> {
         let s = self.shared.as_ref()?;
         let st = s.state.lock().ok()?;
         let mut j: Vec<f32> = st.jitter_ns.clone();
