@@ -122,6 +122,29 @@ impl MetricChange {
 }
 
 impl Baseline {
+    /// A baseline of this version for a scenario's exact text, with no runs yet.
+    pub fn new(scenario_source: &str, scenario_toml: &str, duration_s: Option<f64>) -> Self {
+        Self {
+            sp120_version: env!("CARGO_PKG_VERSION").into(),
+            scenario_source: scenario_source.into(),
+            scenario_toml: scenario_toml.into(),
+            duration_s,
+            runs: Vec::new(),
+        }
+    }
+
+    /// Writes the baseline as JSON, atomically.
+    pub fn write(&self, path: &Path) -> Result<(), crate::atomic::AtomicWriteError> {
+        let text = serde_json::to_string_pretty(self).unwrap_or_default();
+        crate::atomic::write(path, text.as_bytes())
+    }
+
+    /// Whether it was written by another version of sp120 (its numbers may differ for that
+    /// reason alone).
+    pub fn from_other_version(&self) -> bool {
+        self.sp120_version != env!("CARGO_PKG_VERSION")
+    }
+
     /// Reads a baseline file.
     pub fn read(path: &Path) -> Result<Self, BaselineError> {
         let name = path.display().to_string();

@@ -12,7 +12,7 @@ use sp120::baseline::{measure, Baseline, BaselineRun};
 use sp120::controller::ControllerKind;
 use sp120::scenario::{Scenario, DEFAULT_SCENARIO_NAME, DEFAULT_SCENARIO_TOML};
 
-use crate::common::{write_atomic, ModelArgs};
+use crate::common::ModelArgs;
 
 /// Arguments of `sp120 regress`.
 #[derive(Debug, Args)]
@@ -104,25 +104,16 @@ pub fn run(args: &RegressArgs) -> anyhow::Result<()> {
             (None, None) => "switching,fixed:all,independent,governed".into(),
         };
         let kinds = ControllerKind::parse_list(&labels, 1)?;
-        let mut baseline = Baseline {
-            sp120_version: env!("CARGO_PKG_VERSION").into(),
-            scenario_source: source,
-            scenario_toml: toml_text,
-            duration_s,
-            runs: Vec::new(),
-        };
+        let mut baseline = Baseline::new(&source, &toml_text, duration_s);
         baseline.runs = remeasure(args, &baseline, &kinds)?;
-        write_atomic(
-            &args.baseline,
-            serde_json::to_string_pretty(&baseline)?.as_bytes(),
-        )?;
+        baseline.write(&args.baseline)?;
         println!("baseline written to {}", args.baseline.display());
         return Ok(());
     }
     let Some(baseline) = existing else {
         bail!("no baseline at {}", args.baseline.display());
     };
-    if baseline.sp120_version != env!("CARGO_PKG_VERSION") {
+    if baseline.from_other_version() {
         eprintln!(
             "warning: {} was written by sp120 {}, this is {}",
             args.baseline.display(),
