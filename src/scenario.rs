@@ -162,12 +162,13 @@ impl Scenario {
         })
     }
 
-    /// The configured plant, at rest at the plan's first pose.
+    /// The configured plant, at rest at the plan's first pose, carrying `[plant] payload_kg`.
     pub fn backend(&self) -> Result<Box<dyn ServoBackend>, ScenarioError> {
         let start = self.plan.motion(0).pose;
+        let plant_platform = self.platform.with_payload(self.config.plant.payload_kg);
         match self.config.plant.kind {
             PlantKind::Model => Ok(Box::new(ModelPlant::new(
-                &self.platform,
+                &plant_platform,
                 &self.config.kinematics,
                 self.config.plant.model,
                 self.config.servo,
@@ -175,7 +176,7 @@ impl Scenario {
                 &start,
             )?)),
             PlantKind::Rapier => Ok(Box::new(RapierPlant::new(
-                &self.platform,
+                &plant_platform,
                 &self.config.kinematics,
                 self.config.plant.rapier,
                 self.config.servo,

@@ -203,3 +203,49 @@ fn the_scaling_keeps_links_apart_and_says_which_margin_cannot_be_kept() {
     assert!(e.contains("min_link_clearance_m = 0.5"), "{e}");
     assert!(e.contains("at home are 0.126 m apart"), "{e}");
 }
+
+#[test]
+fn a_scale_fraction_replays_that_share_of_the_largest_admissible_amplitude() {
+    let full = chichi();
+    let config = Config::from_overlay_texts(&[
+        ("chichi.toml", CHICHI),
+        ("the 45 s cut", CUT),
+        ("60 %", "[motion.ground_motion]\nscale_fraction = 0.6\n"),
+    ])
+    .unwrap();
+    let platform = Platform::shipped(&config.platform).unwrap();
+    let part = Scenario::build(config, platform).unwrap();
+    let (f, p) = (
+        full.ground_motion.as_ref().unwrap(),
+        part.ground_motion.as_ref().unwrap(),
+    );
+    assert_eq!(f.admissible_scale, f.scale_factor);
+    assert_eq!(p.admissible_scale, f.admissible_scale);
+    assert!((p.scale_factor - 0.6 * f.admissible_scale).abs() < 1e-15);
+    // Amplitude scaling: every planned displacement is 0.6 of the full one.
+    let home = full.platform.cockpit.home.position_base;
+    for k in (0..full.plan.len()).step_by(97) {
+        let a = full.plan.motion(k).pose.position_base - home;
+        let b = part.plan.motion(k).pose.position_base - home;
+        assert!((b - a * 0.6).norm() < 1e-12, "sample {k}: {a:?} vs {b:?}");
+    }
+    for bad in ["0.0", "1.5", "nan"] {
+        let config = Config::from_overlay_texts(&[
+            ("chichi.toml", CHICHI),
+            (
+                "bad",
+                &format!("[motion.ground_motion]\nscale_fraction = {bad}\n"),
+            ),
+        ])
+        .unwrap();
+        let platform = Platform::shipped(&config.platform).unwrap();
+        let e = Scenario::build(config, platform).unwrap_err();
+        let text = format!(
+            "{e}: {}",
+            std::error::Error::source(&e)
+                .map(|s| s.to_string())
+                .unwrap_or_default()
+        );
+        assert!(text.contains("scale_fraction"), "{bad}: {text}");
+    }
+}

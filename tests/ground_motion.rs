@@ -29,6 +29,7 @@ fn options() -> GroundMotionOptions {
         taper_s: 5.0,
         scaling: ScalingLaw::Amplitude,
         interpolation: Interpolation::CubicSpline,
+        scale_fraction: 1.0,
     }
 }
 
@@ -160,4 +161,38 @@ fn options_come_from_toml_and_reject_unknown_fields() {
     assert!(toml::from_str::<GroundMotionOptions>(&unknown).is_err());
     let paths: ComponentPaths = toml::from_str("x = \"a.csv\"\nz = \"b.AT2\"").unwrap();
     assert!(paths.y.is_none() && paths.z.is_some());
+}
+
+#[test]
+fn the_development_set_is_indexed_and_every_record_reads() {
+    // Every record of assets/ground_motions/dev/records.csv exists and reads (the two
+    // components on one time base), and its files name the record the index says.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/ground_motions/dev");
+    let index = std::fs::read_to_string(dir.join("records.csv")).unwrap();
+    let mut lines = index.lines();
+    assert_eq!(
+        lines.next(),
+        Some("rsn,event,year,station,set,component_1,component_2")
+    );
+    let mut records = 0;
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), 7, "{line}");
+        let m = GroundMotion::load(&ComponentPaths {
+            x: Some(dir.join(cells[5])),
+            y: Some(dir.join(cells[6])),
+            z: None,
+        })
+        .unwrap_or_else(|e| panic!("{line}: {e}"));
+        assert!(m.len() > 100, "{line}");
+        // The index and the files agree on the record.
+        let rsn = format!("PEER NGA RSN {}", cells[0]);
+        assert!(
+            m.sources.iter().flatten().all(|s| s.contains(&rsn)),
+            "{line}: {:?}",
+            m.sources
+        );
+        records += 1;
+    }
+    assert_eq!(records, 41);
 }

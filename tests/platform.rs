@@ -90,3 +90,88 @@ fn a_slider_without_limits_is_rejected() {
     let msg = load(&text).unwrap_err().to_string();
     assert!(msg.contains("rail_1") && msg.contains("limit"), "{msg}");
 }
+
+/// The mean force a plant measures over its third second holding home (the rapier plant's
+/// read-back still rings after one second).
+fn held_forces(p: &Platform, c: &Config, rapier: bool) -> [f64; 6] {
+    use sp120::backend::ServoBackend;
+    let mut b: Box<dyn ServoBackend> = if rapier {
+        Box::new(
+            sp120::plant::RapierPlant::new(
+                p,
+                &c.kinematics,
+                c.plant.rapier,
+                c.servo,
+                c.run.control_period_s,
+                &p.cockpit.home,
+            )
+            .unwrap(),
+        )
+    } else {
+        Box::new(
+            sp120::plant::ModelPlant::new(
+                p,
+                &c.kinematics,
+                c.plant.model,
+                c.servo,
+                c.run.control_period_s,
+                &p.cockpit.home,
+            )
+            .unwrap(),
+        )
+    };
+    b.configure().unwrap();
+    b.enable().unwrap();
+    let s = b.read().unwrap();
+    let hold: sp120::axis::AxisCommands = std::array::from_fn(|i| sp120::axis::AxisCommand {
+        position_m: s[i].position_m,
+        ..Default::default()
+    });
+    let mut mean = [0.0; 6];
+    for k in 0..300 {
+        b.write(&hold).unwrap();
+        if k >= 200 {
+            let s = b.read().unwrap();
+            for i in 0..6 {
+                mean[i] += s[i].force_n / 100.0;
+            }
+        }
+    }
+    mean
+}
+
+#[test]
+fn a_payload_at_the_cockpit_mass_centre_adds_its_weight_to_every_axis_alike() {
+    // At home every axis carries m g sqrt(0.28) / 6 of the cockpit (the static test above), so
+    // 100 kg more adds 100 g sqrt(0.28) / 6 = 86.5 N to each, on both plants.
+    let (c, p) = shipped();
+    let heavy = p.with_payload(100.0);
+    assert_eq!(heavy.cockpit.mass_kg, p.cockpit.mass_kg + 100.0);
+    assert_eq!(heavy.cockpit.inertia_cockpit, p.cockpit.inertia_cockpit);
+    let expected = 100.0 * 9.81 * 0.28f64.sqrt() / 6.0;
+    for rapier in [false, true] {
+        let (a, b) = (held_forces(&p, &c, rapier), held_forces(&heavy, &c, rapier));
+        for i in 0..6 {
+            let added = (b[i] - a[i]).abs();
+            println!("rapier {rapier} axis {}: {} -> {} N", i + 1, a[i], b[i]);
+            assert!(
+                (added - expected).abs() < 0.02 * expected,
+                "rapier {rapier} axis {}: {added} N, expected {expected} N",
+                i + 1
+            );
+        }
+    }
+    // The key reaches the plant only: the controller's platform is the nominal one.
+    let cfg = Config::from_overlay_texts(&[
+        (
+            "sinusoid",
+            include_str!("../assets/scenarios/sinusoid.toml"),
+        ),
+        ("payload", "[plant]\npayload_kg = 100.0\n"),
+    ])
+    .unwrap();
+    let s = sp120::scenario::Scenario::build(cfg, p.clone()).unwrap();
+    assert_eq!(s.platform.cockpit.mass_kg, p.cockpit.mass_kg);
+    let bad = Config::from_overlay_texts(&[("neg", "[plant]\npayload_kg = -1.0\n")]).unwrap_err();
+    assert!(bad.to_string().contains("plant.payload_kg"), "{bad}");
+}

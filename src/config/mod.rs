@@ -141,9 +141,8 @@ impl Config {
         self.run.validate()?;
         self.controller.validate()?;
         self.servo.validate()?;
-        self.plant.model.validate()?;
+        self.plant.validate()?;
         self.robust.validate()?;
-        self.plant.rapier.validate()?;
         self.supervisor.validate()?;
         Ok(())
     }

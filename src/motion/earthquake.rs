@@ -56,6 +56,8 @@ pub struct GroundMotionSettings {
     /// Every pair of links keeps at least this clearance (m), by
     /// [`crate::kinematics::interference`].
     pub min_link_clearance_m: f64,
+    /// The share of the largest admissible scale to replay, in (0, 1].
+    pub scale_fraction: f64,
 }
 
 impl GroundMotionSettings {
@@ -108,6 +110,7 @@ impl Earthquake {
             taper_s: settings.taper_s,
             scaling: settings.scaling,
             interpolation: settings.interpolation,
+            scale_fraction: settings.scale_fraction,
         };
         let home = platform.cockpit.home;
         let fits = |t: &GroundTrajectory| fits_workspace(platform, &home, t, settings);

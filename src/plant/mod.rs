@@ -14,6 +14,8 @@ mod simulated;
 
 use serde::Deserialize;
 
+use crate::settings::{positive, InvalidSetting};
+
 pub use model::{ModelPlant, ModelPlantSettings};
 pub use rapier::{Formulation, RapierPlant, RapierPlantSettings};
 
@@ -33,8 +35,20 @@ pub enum PlantKind {
 pub struct PlantSettings {
     /// The plant to simulate.
     pub kind: PlantKind,
+    /// Mass added to the cockpit of the plant only, at its mass centre (kg); the controller's
+    /// load prediction keeps the nominal cockpit.
+    pub payload_kg: f64,
     /// Settings of the model plant.
     pub model: ModelPlantSettings,
     /// Settings of the rapier plant.
     pub rapier: RapierPlantSettings,
+}
+
+impl PlantSettings {
+    /// Range checks, naming the dotted key of the first bad value.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        positive("plant.payload_kg", self.payload_kg, true)?;
+        self.model.validate()?;
+        self.rapier.validate()
+    }
 }

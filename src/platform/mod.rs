@@ -194,6 +194,24 @@ impl Platform {
         urdf::build(SHIPPED_URDF, "urdf/sp120.urdf (built in)", settings)
     }
 
+    /// The same platform with a point mass of `payload_kg` added to the cockpit at its mass
+    /// centre G (the URDF cockpit link's inertial origin): the cockpit's mass grows, its mass
+    /// centre and its inertia about G do not. What a simulated plant carries when the
+    /// controller's model does not know of it (`[plant] payload_kg`).
+    pub fn with_payload(&self, payload_kg: f64) -> Self {
+        let mut p = self.clone();
+        if payload_kg == 0.0 {
+            return p;
+        }
+        p.cockpit.mass_kg += payload_kg;
+        let mut robot = (*self.urdf.robot).clone();
+        if let Some(link) = robot.links.iter_mut().find(|l| l.name == p.cockpit.name) {
+            link.inertial.mass.value += payload_kg;
+        }
+        p.urdf.robot = std::sync::Arc::new(robot);
+        p
+    }
+
     /// The guideway frame of slider `i` (0-based).
     pub fn guideway_of(&self, i: usize) -> &Guideway {
         &self.guideways[self.sliders[i].guideway]

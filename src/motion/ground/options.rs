@@ -54,6 +54,15 @@ pub struct GroundMotionOptions {
     /// Interpolation used to resample at the control period. Recommended
     /// `cubic_spline`.
     pub interpolation: Interpolation,
+    /// The share of the largest admissible scale to replay, in (0, 1]: 1 replays the record
+    /// as large as the workspace allows, 0.6 at 60 % of that. Recommended (and the default
+    /// when absent) 1.
+    #[serde(default = "full_scale")]
+    pub scale_fraction: f64,
+}
+
+fn full_scale() -> f64 {
+    1.0
 }
 
 impl GroundMotionOptions {
@@ -63,6 +72,12 @@ impl GroundMotionOptions {
         let bad = |name: &'static str, reason: String| {
             Err(GroundMotionError::InvalidOption { name, reason })
         };
+        if !(self.scale_fraction > 0.0 && self.scale_fraction <= 1.0) {
+            return bad(
+                "scale_fraction",
+                format!("must be in (0, 1], got {}", self.scale_fraction),
+            );
+        }
         let dt = motion.sample_period_s;
         let n = motion.len();
         if !(dt.is_finite() && dt > 0.0) || n < 2 || motion.accel_g.iter().any(|a| a.len() != n) {

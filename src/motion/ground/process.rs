@@ -162,7 +162,7 @@ where
             ScalingLaw::Similitude => render(&proto, law, lambda, options),
         }
     };
-    let (lambda, trajectory) = if fits(&base) {
+    let (admissible, trajectory) = if fits(&base) {
         (1.0, base.clone())
     } else {
         let (mut lo, mut hi) = (0.0, 1.0);
@@ -182,7 +182,15 @@ where
             None => return Err(GroundMotionError::NoFittingScale { smallest_scale: hi }),
         }
     };
-    let report = build_report(motion, options, &proto, &trajectory, lambda);
+    // A smaller scale of one that fits still fits.
+    let (lambda, trajectory) = if options.scale_fraction < 1.0 {
+        let lambda = admissible * options.scale_fraction;
+        (lambda, candidate(lambda)?)
+    } else {
+        (admissible, trajectory)
+    };
+    let mut report = build_report(motion, options, &proto, &trajectory, lambda);
+    report.admissible_scale = admissible;
     Ok(ProcessedGroundMotion { trajectory, report })
 }
 
@@ -240,6 +248,7 @@ fn build_report(
         taper_s: options.taper_s,
         scaling: options.scaling,
         scale_factor: lambda,
+        admissible_scale: lambda,
         length_scale: length,
         time_scale: time,
         velocity_scale: velocity,
@@ -293,6 +302,7 @@ mod tests {
             taper_s: 5.0,
             scaling,
             interpolation: Interpolation::CubicSpline,
+            scale_fraction: 1.0,
         }
     }
 

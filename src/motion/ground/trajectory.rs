@@ -100,8 +100,11 @@ pub struct ProcessingReport {
     pub taper_s: f64,
     /// Scaling law used.
     pub scaling: ScalingLaw,
-    /// The factor found by bisection (≤ 1): the length scale λ.
+    /// The factor applied (≤ 1): the length scale λ, `scale_fraction` times the admissible
+    /// one.
     pub scale_factor: f64,
+    /// The largest factor ≤ 1 that keeps the motion inside the workspace, found by bisection.
+    pub admissible_scale: f64,
     /// Factor applied to displacement (λ).
     pub length_scale: f64,
     /// Factor applied to time (1, or √λ under similitude).
