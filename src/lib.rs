@@ -73,4 +73,5 @@ pub mod servo;
 pub mod session;
 pub mod settings;
 pub mod signal;
+pub mod study;
 pub mod supervisor;

@@ -30,6 +30,14 @@ pub enum SessionError {
     /// The closed loop failed.
     #[error(transparent)]
     Run(#[from] RunError),
+    /// The safety supervisor stopped the run: a result for a comparison, not a crash.
+    #[error("{source}")]
+    Tripped {
+        /// What was breached, where and when.
+        trip: Box<crate::supervisor::Trip>,
+        /// The run's error, which carries the trip's account.
+        source: RunError,
+    },
     /// The recording failed.
     #[error(transparent)]
     Recording(#[from] crate::recording::RecordingError),
@@ -106,6 +114,18 @@ pub struct RunReport {
     pub switches: Vec<MasterSwitch>,
 }
 
+/// An error with its causes, as one line (what a recording's last event and a study's row say).
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
+}
+
 /// Runs `request` on `scenario`, calling `observer` every cycle, until the plan ends or `stop`
 /// is set.
 pub fn run(
@@ -139,7 +159,18 @@ pub fn run_on(
         Supervision::On => {
             let mut supervised = scenario.supervised(backend)?;
             let drive = Drive::Supervised(&mut supervised);
-            let out = closed_loop(scenario, drive, controller.as_mut(), observer, stop)?;
+            let out = match closed_loop(scenario, drive, controller.as_mut(), observer, stop) {
+                Ok(out) => out,
+                Err(source) => {
+                    return Err(match supervised.trip() {
+                        Some(trip) => SessionError::Tripped {
+                            trip: Box::new(trip.clone()),
+                            source,
+                        },
+                        None => SessionError::Run(source),
+                    })
+                }
+            };
             (out, Some(supervised.report()))
         }
         Supervision::Off => {

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use super::{run, RunReport, RunRequest, SessionError};
+use super::{error_chain, run, RunReport, RunRequest, SessionError};
 use crate::recording::{self, RecorderOptions, RunEnd, ServeOptions, SinkOptions};
 use crate::run::{Observers, RunObserver};
 use crate::scenario::Scenario;
@@ -101,18 +101,6 @@ pub fn record(
         live: finished.live,
         serving,
     })
-}
-
-/// An error with its causes, as one line.
-fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        text.push_str(": ");
-        text.push_str(&c.to_string());
-        cause = c.source();
-    }
-    text
 }
 
 /// The static platform table of a recording (Markdown).

@@ -10,6 +10,7 @@ mod regress;
 mod robust;
 mod run;
 mod signal;
+mod study;
 
 use clap::{Parser, Subcommand};
 
@@ -39,6 +40,8 @@ enum Command {
     Robust(robust::RobustArgs),
     /// Scan an EtherCAT bus and list its SubDevices (needs raw-socket rights).
     Drives(drives::DrivesArgs),
+    /// Studies: records x controllers x configuration axes, on all cores.
+    Study(study::StudyArgs),
     /// Print the resolved configuration (defaults, scenario, --config, --set) as TOML.
     Config(config::ConfigArgs),
     /// Serve an .rrd recording (gRPC + web viewer) for remote viewing and print the URL.
@@ -68,6 +71,7 @@ fn main() -> std::process::ExitCode {
         Command::Drives(args) => drives::run(&args),
         Command::View(args) => record::run_view(&args),
         Command::Config(args) => config::run(&args),
+        Command::Study(args) => study::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

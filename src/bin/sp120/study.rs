@@ -1,0 +1,87 @@
+//! `sp120 study`: records x controllers x configuration axes, on all cores.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+use sp120::study::{RunOptions, Shard, Study};
+
+/// Arguments of `sp120 study`.
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    command: StudyCommand,
+}
+
+#[derive(Debug, Subcommand)]
+enum StudyCommand {
+    /// Run a study spec: one supervised run per point, rows appended to DIR/runs.csv as they
+    /// finish.
+    Run(RunArgs),
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// The study spec (TOML; see assets/studies/).
+    #[arg(value_name = "SPEC.toml")]
+    spec: PathBuf,
+    /// The output directory: study.json and runs.csv.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Parallel runs (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run only the points DIR/runs.csv does not hold yet.
+    #[arg(long)]
+    resume: bool,
+    /// Run only part i of n (1-based): the points whose index is i-1 modulo n.
+    #[arg(long, value_name = "i/n")]
+    shard: Option<String>,
+}
+
+/// `sp120 study ...`.
+pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
+    match &args.command {
+        StudyCommand::Run(a) => run_study(a),
+    }
+}
+
+fn run_study(args: &RunArgs) -> anyhow::Result<()> {
+    let shard = args.shard.as_deref().map(str::parse::<Shard>).transpose()?;
+    let study = Study::read(&args.spec)?;
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    anyhow::ensure!(jobs >= 1, "--jobs must be at least 1");
+    let points = study.points_len();
+    let bar = crate::common::progress_bar(points, "study", " runs");
+    let started = std::time::Instant::now();
+    let summary = study.run(
+        &RunOptions {
+            out: args.out.clone(),
+            jobs,
+            resume: args.resume,
+            shard,
+        },
+        &|row| {
+            if let Some(b) = &bar {
+                b.inc(1);
+                if row.outcome != "completed" {
+                    b.println(format!("point {}: {}", row.point, row.outcome));
+                }
+            }
+        },
+    )?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    println!(
+        "{} points in this part of {}: {} run now, {} already in {} ({:.1} s, {jobs} jobs)",
+        summary.points,
+        points,
+        summary.ran,
+        summary.skipped,
+        args.out.join("runs.csv").display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}

@@ -1,0 +1,299 @@
+//! Studies: the product of records x controllers x configuration axes, each point one
+//! supervised closed-loop run of [`crate::session::run`], run on all cores, appended to
+//! `runs.csv` as it finishes, resumable and shardable.
+//!
+//! A point's numbers depend only on the point: not on `jobs`, the order, the shard or a resume.
+
+mod spec;
+mod table;
+
+use std::collections::BTreeSet;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{mpsc, Mutex};
+
+pub use spec::{Record, RecordsSpec, SpecError, Study, StudySpec};
+pub use table::{header, Row};
+
+use crate::controller::ControllerKind;
+use crate::platform::Platform;
+use crate::run::NoObserver;
+use crate::scenario::Scenario;
+use crate::session::{self, error_chain, RunRequest, SessionError};
+
+/// Errors of running a study.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// The spec is not valid.
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// `--shard i/n` is not a part of the study.
+    #[error("shard {0}: expected i/n with 1 <= i <= n")]
+    Shard(String),
+    /// The output directory or its files could not be written or read back.
+    #[error("{what} {}", path.display())]
+    Io {
+        /// What was being done.
+        what: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// `runs.csv` exists but does not belong to this study.
+    #[error("{path} holds rows of another study ({reason}); use another --out or --resume with the same spec")]
+    Mismatch {
+        /// The file.
+        path: String,
+        /// What differs.
+        reason: String,
+    },
+}
+
+/// One point of a study, in the study's fixed order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// Its index in the whole study (0-based), the key of its row.
+    pub index: usize,
+    /// The record, if the study has records.
+    pub record: Option<Record>,
+    /// The controller.
+    pub controller: ControllerKind,
+    /// The value of every axis.
+    pub axes: Vec<(String, toml::Value)>,
+}
+
+/// `i/n`: the points whose index is `i - 1` modulo `n`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// 1-based.
+    pub index: usize,
+    /// How many shards.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = StudyError;
+
+    fn from_str(text: &str) -> Result<Self, StudyError> {
+        let bad = || StudyError::Shard(text.to_string());
+        let (i, n) = text.split_once('/').ok_or_else(bad)?;
+        let (index, count): (usize, usize) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// How to run a study.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The output directory.
+    pub out: PathBuf,
+    /// Parallel runs.
+    pub jobs: usize,
+    /// Skip the points `runs.csv` already holds.
+    pub resume: bool,
+    /// Only this part of the study.
+    pub shard: Option<Shard>,
+}
+
+/// What a study run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Points of this shard.
+    pub points: usize,
+    /// Points already in `runs.csv` (with `resume`).
+    pub skipped: usize,
+    /// Points run now.
+    pub ran: usize,
+}
+
+impl Study {
+    /// Every point, in the study's order: records, then axis values (the last axis fastest),
+    /// then controllers.
+    pub fn points(&self) -> Vec<Point> {
+        let records: Vec<Option<Record>> = if self.records.is_empty() {
+            vec![None]
+        } else {
+            self.records.iter().cloned().map(Some).collect()
+        };
+        let mut cells: Vec<Vec<(String, toml::Value)>> = vec![Vec::new()];
+        for (key, values) in &self.axes {
+            cells = cells
+                .iter()
+                .flat_map(|c| {
+                    values.iter().map(move |v| {
+                        let mut c = c.clone();
+                        c.push((key.clone(), v.clone()));
+                        c
+                    })
+                })
+                .collect();
+        }
+        let mut out = Vec::new();
+        for record in &records {
+            for cell in &cells {
+                for &controller in &self.controllers {
+                    out.push(Point {
+                        index: out.len(),
+                        record: record.clone(),
+                        controller,
+                        axes: cell.clone(),
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// Runs one point: builds its scenario and runs its controller, supervised. A point that
+    /// cannot be built or fails is a row too.
+    pub fn run_point(&self, point: &Point) -> Row {
+        let started = std::time::Instant::now();
+        let stop = AtomicBool::new(false);
+        let axes: Vec<(&str, toml::Value)> = point
+            .axes
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.clone()))
+            .collect();
+        let built = self
+            .sources(&axes, point.record.as_ref())
+            .and_then(|s| s.resolve())
+            .map_err(|e| e.to_string())
+            .and_then(|config| {
+                let platform = Platform::shipped(&config.platform).map_err(|e| e.to_string())?;
+                Scenario::build(config, platform).map_err(|e| error_chain(&e))
+            });
+        let result = built.map(|scenario| {
+            let scale = scenario.ground_motion.as_ref().map(|g| g.scale_factor);
+            let request = RunRequest::new(&scenario).controller(point.controller);
+            let period = scenario.plan.period_s();
+            (
+                scale,
+                period,
+                session::run(&scenario, &request, &mut NoObserver, &stop),
+            )
+        });
+        Row::of(point, result, started.elapsed().as_secs_f64())
+    }
+
+    /// Runs the study (or its shard) into `options.out`: `study.json`, then one `runs.csv` row
+    /// per point as each finishes.
+    pub fn run(
+        &self,
+        options: &RunOptions,
+        on_row: &(dyn Fn(&Row) + Sync),
+    ) -> Result<Summary, StudyError> {
+        let io = |what: &'static str, path: &Path| {
+            let path = path.to_path_buf();
+            move |source| StudyError::Io { what, path, source }
+        };
+        std::fs::create_dir_all(&options.out).map_err(io("creating", &options.out))?;
+        let csv = options.out.join("runs.csv");
+        let header = header(&self.axes);
+        let done = if options.resume && csv.exists() {
+            table::completed(&csv, &header)?
+        } else {
+            BTreeSet::new()
+        };
+        let points: Vec<Point> = self
+            .points()
+            .into_iter()
+            .filter(|p| {
+                options
+                    .shard
+                    .is_none_or(|s| p.index % s.count == s.index - 1)
+            })
+            .collect();
+        let todo: Vec<&Point> = points.iter().filter(|p| !done.contains(&p.index)).collect();
+        self.write_manifest(&options.out.join("study.json"))?;
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(options.resume)
+            .write(true)
+            .truncate(!options.resume)
+            .open(&csv)
+            .map_err(io("opening", &csv))?;
+        if done.is_empty() && (!options.resume || file.metadata().map_or(0, |m| m.len()) == 0) {
+            writeln!(file, "{header}").map_err(io("writing", &csv))?;
+        }
+        let next = AtomicUsize::new(0);
+        let (tx, rx) = mpsc::channel::<Row>();
+        let failed = Mutex::new(None);
+        std::thread::scope(|scope| {
+            for _ in 0..options.jobs.max(1).min(todo.len().max(1)) {
+                let tx = tx.clone();
+                let (next, todo) = (&next, &todo);
+                scope.spawn(move || loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(point) = todo.get(i) else {
+                        break;
+                    };
+                    if tx.send(self.run_point(point)).is_err() {
+                        break;
+                    }
+                });
+            }
+            drop(tx);
+            // Rows are written here, one line at a time, as runs finish.
+            for row in rx {
+                on_row(&row);
+                let line = row.csv_line();
+                let write = writeln!(file, "{line}").and_then(|()| file.flush());
+                if let Err(e) = write {
+                    if let Ok(mut f) = failed.lock() {
+                        f.get_or_insert(e);
+                    }
+                    next.store(usize::MAX / 2, Ordering::Relaxed);
+                }
+            }
+        });
+        if let Some(e) = failed.into_inner().ok().flatten() {
+            return Err(StudyError::Io {
+                what: "writing",
+                path: csv,
+                source: e,
+            });
+        }
+        Ok(Summary {
+            points: points.len(),
+            skipped: points.len() - todo.len(),
+            ran: todo.len(),
+        })
+    }
+
+    /// `study.json`: the spec, the resolved base configuration and the version.
+    fn write_manifest(&self, path: &Path) -> Result<(), StudyError> {
+        let base = self
+            .sources(&[], None)
+            .and_then(|s| s.resolve())
+            .map_err(|source| SpecError::Config {
+                path: self.path.display().to_string(),
+                layer: format!("the base scenario {}", self.scenario.display()),
+                source,
+            })?;
+        let manifest = serde_json::json!({
+            "sp120_version": env!("CARGO_PKG_VERSION"),
+            "spec_file": self.path.display().to_string(),
+            "spec": self.spec,
+            "records": self.records,
+            "points": self.points_len(),
+            "base_config": base,
+        });
+        let text = serde_json::to_string_pretty(&manifest).unwrap_or_default();
+        crate::atomic::write(path, text.as_bytes()).map_err(|e| StudyError::Io {
+            what: "writing",
+            path: path.to_path_buf(),
+            source: e.source,
+        })
+    }
+}
+
+/// What a point's run gave: its scale, its period and the session's result.
+type PointResult = Result<(Option<f64>, f64, Result<session::RunReport, SessionError>), String>;

@@ -1,0 +1,270 @@
+//! A study specification: a base scenario, controllers, records and configuration axes, read
+//! from TOML and checked whole before any run starts.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::config::{ConfigError, ConfigSources};
+use crate::controller::ControllerKind;
+
+/// Errors of a study specification, each naming the file and what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    /// The file could not be read.
+    #[error("cannot read study spec {path}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Not a valid spec (TOML, an unknown key, a value of the wrong type).
+    #[error("study spec {path}: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// An axis value or the base scenario does not resolve to a valid configuration.
+    #[error("study spec {path}: {layer}")]
+    Config {
+        /// The file.
+        path: String,
+        /// Which value (`axis `key` = value`, or the base scenario).
+        layer: String,
+        /// Why.
+        source: ConfigError,
+    },
+}
+
+/// `[records]`: an index directory or explicit pairs.
+#[derive(Debug, Clone, Default, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RecordsSpec {
+    /// A directory with `records.csv` (`rsn,event,year,station,set,component_1,component_2`).
+    pub dir: Option<String>,
+    /// Only these RSNs of the index (all when absent).
+    pub rsn: Option<Vec<u32>>,
+    /// Explicit `[x, y]` component pairs, instead of or beside the index.
+    pub pairs: Option<Vec<[String; 2]>>,
+}
+
+/// The file as written.
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StudySpec {
+    /// The base scenario (relative to the spec's directory).
+    pub scenario: String,
+    /// Controller labels; `fixed:all` is the six fixed masters.
+    pub controllers: Vec<String>,
+    /// The records replayed, component 1 on X and 2 on Y.
+    #[serde(default)]
+    pub records: RecordsSpec,
+    /// Configuration keys in dotted form, each with the values it takes.
+    #[serde(default)]
+    pub axes: toml::Table,
+}
+
+/// One record of a study: its name and its two component files.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Record {
+    /// `RSN<n>` for an indexed record, the X file's stem for a pair.
+    pub name: String,
+    /// The X component.
+    pub x: PathBuf,
+    /// The Y component.
+    pub y: PathBuf,
+}
+
+/// A checked study: everything a run needs, paths resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Study {
+    /// The spec as written.
+    pub spec: StudySpec,
+    /// The spec file.
+    pub path: PathBuf,
+    /// The base scenario file.
+    pub scenario: PathBuf,
+    /// The controllers, `fixed:all` expanded.
+    pub controllers: Vec<ControllerKind>,
+    /// The records.
+    pub records: Vec<Record>,
+    /// The axes as `(dotted key, values)`, in the spec's order.
+    pub axes: Vec<(String, Vec<toml::Value>)>,
+}
+
+impl Study {
+    /// Reads and checks `path`: every key known, every record present, every combination of
+    /// axis values a valid configuration, the product not empty.
+    pub fn read(path: &Path) -> Result<Self, SpecError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| SpecError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        let invalid = |message: String| SpecError::Invalid {
+            path: name.clone(),
+            message,
+        };
+        let spec: StudySpec = toml::from_str(&text).map_err(|e| invalid(e.message().into()))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let scenario = base.join(&spec.scenario);
+        if spec.controllers.is_empty() {
+            return Err(invalid(
+                "controllers is empty, so the product of records, controllers and axes is empty"
+                    .into(),
+            ));
+        }
+        let controllers = ControllerKind::parse_list(&spec.controllers.join(","), 1)
+            .map_err(|e| invalid(format!("controllers: {e}")))?;
+        let records = records(&spec.records, base).map_err(&invalid)?;
+        let mut axes = Vec::new();
+        for (key, values) in &spec.axes {
+            let toml::Value::Array(values) = values else {
+                return Err(invalid(format!("axis `{key}` must be a list of values")));
+            };
+            if values.is_empty() {
+                return Err(invalid(format!("axis `{key}` has no values")));
+            }
+            axes.push((key.clone(), values.clone()));
+        }
+        let study = Self {
+            spec,
+            path: path.to_path_buf(),
+            scenario,
+            controllers,
+            records,
+            axes,
+        };
+        if study.points_len() == 0 {
+            return Err(invalid(
+                "the product of records, controllers and axes is empty".into(),
+            ));
+        }
+        // Every value of every axis, on the base scenario: a key that is not a configuration
+        // key or a value of the wrong type fails here, before any run.
+        for (key, values) in &study.axes {
+            for value in values {
+                study
+                    .sources(&[(key.as_str(), value.clone())], None)
+                    .and_then(|s| s.resolve())
+                    .map_err(|source| SpecError::Config {
+                        path: name.clone(),
+                        layer: format!("axis `{key}` = {value}"),
+                        source,
+                    })?;
+            }
+        }
+        Ok(study)
+    }
+
+    /// How many runs the study holds.
+    pub fn points_len(&self) -> usize {
+        let cells: usize = self.axes.iter().map(|(_, v)| v.len()).product();
+        self.records.len().max(1) * self.controllers.len() * cells
+    }
+
+    /// The configuration layers of one point: the base scenario, the record, the axis values.
+    pub fn sources(
+        &self,
+        axes: &[(&str, toml::Value)],
+        record: Option<&Record>,
+    ) -> Result<ConfigSources, ConfigError> {
+        let mut sources = ConfigSources::new().scenario_file(&self.scenario)?;
+        if let Some(r) = record {
+            let text = |p: &Path| toml::Value::String(p.display().to_string());
+            sources = sources
+                .flag(
+                    "the study's record",
+                    "motion.source",
+                    toml::Value::String("ground_motion".into()),
+                )
+                .flag("the study's record", "motion.ground_motion.x", text(&r.x))
+                .flag("the study's record", "motion.ground_motion.y", text(&r.y))
+                .flag(
+                    "the study's record",
+                    "motion.ground_motion.z",
+                    toml::Value::String(String::new()),
+                );
+        }
+        for (key, value) in axes {
+            sources = sources.flag("the study's axis", key, value.clone());
+        }
+        Ok(sources)
+    }
+}
+
+/// The records of `[records]`, checked to exist.
+fn records(spec: &RecordsSpec, base: &Path) -> Result<Vec<Record>, String> {
+    let mut out = Vec::new();
+    if let Some(dir) = &spec.dir {
+        let dir = base.join(dir);
+        let index = dir.join("records.csv");
+        let text = std::fs::read_to_string(&index)
+            .map_err(|e| format!("records: cannot read {}: {e}", index.display()))?;
+        let mut lines = text.lines();
+        let header = lines.next().unwrap_or("");
+        if header.trim() != "rsn,event,year,station,set,component_1,component_2" {
+            return Err(format!("records: {} has the header `{header}`, expected rsn,event,year,station,set,component_1,component_2", index.display()));
+        }
+        for (n, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+            if cells.len() != 7 {
+                return Err(format!(
+                    "records: {} line {}: expected 7 columns",
+                    index.display(),
+                    n + 2
+                ));
+            }
+            let rsn: u32 = cells[0].parse().map_err(|_| {
+                format!(
+                    "records: {} line {}: rsn `{}` is not a number",
+                    index.display(),
+                    n + 2,
+                    cells[0]
+                )
+            })?;
+            if spec.rsn.as_ref().is_some_and(|keep| !keep.contains(&rsn)) {
+                continue;
+            }
+            out.push(Record {
+                name: format!("RSN{rsn}"),
+                x: dir.join(cells[5]),
+                y: dir.join(cells[6]),
+            });
+        }
+        if let Some(keep) = &spec.rsn {
+            if let Some(missing) = keep
+                .iter()
+                .find(|r| !out.iter().any(|o| o.name == format!("RSN{r}")))
+            {
+                return Err(format!(
+                    "records: RSN {missing} is not in {}",
+                    index.display()
+                ));
+            }
+        }
+    }
+    for [x, y] in spec.pairs.iter().flatten() {
+        let (x, y) = (base.join(x), base.join(y));
+        let name = x.file_stem().map_or_else(
+            || x.display().to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        out.push(Record { name, x, y });
+    }
+    for r in &out {
+        for p in [&r.x, &r.y] {
+            if !p.is_file() {
+                return Err(format!(
+                    "records: {} ({}) does not exist",
+                    p.display(),
+                    r.name
+                ));
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,209 @@
+//! Studies: a point's numbers do not depend on the parallelism, the shard or a resume after a
+//! kill; a bad spec is refused before any run, naming what is wrong.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use sp120::study::{RunOptions, Shard, Study};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sp120-study-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The shipped smoke study with its paths made absolute, and `extra` appended to its axes.
+fn spec(dir: &Path, plant: &str, extra_axes: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = format!(
+        "scenario = \"{}\"\ncontrollers = [\"switching\", \"fixed:1\", \"independent\"]\n\
+         [records]\ndir = \"{}\"\nrsn = [68, 1158]\n[axes]\n\"plant.kind\" = [\"{plant}\"]\n\
+         \"run.duration_s\" = [20.0]\n\"servo.force_limit_n\" = [700.0, 800.0]\n{extra_axes}",
+        root.join("assets/scenarios/chichi.toml").display(),
+        root.join("assets/ground_motions/dev").display(),
+    );
+    let path = dir.join("spec.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The rows of runs.csv sorted by point, without the wall-time column.
+fn rows(out: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(header.ends_with(",wall_s"), "{header}");
+    let mut rows: Vec<(usize, String)> = lines
+        .map(|l| {
+            let point = l.split(',').next().unwrap().parse().unwrap();
+            (point, l[..l.rfind(',').unwrap()].to_string())
+        })
+        .collect();
+    rows.sort();
+    rows.into_iter().map(|(_, l)| l).collect()
+}
+
+fn options(out: &Path, jobs: usize) -> RunOptions {
+    RunOptions {
+        out: out.to_path_buf(),
+        jobs,
+        resume: false,
+        shard: None,
+    }
+}
+
+#[test]
+fn rows_do_not_depend_on_jobs_or_shards() {
+    let dir = scratch("jobs");
+    let study = Study::read(&spec(&dir, "model", "")).unwrap();
+    assert_eq!(study.points_len(), 12);
+    let (one, two) = (dir.join("one"), dir.join("two"));
+    study.run(&options(&one, 1), &|_| {}).unwrap();
+    study.run(&options(&two, 2), &|_| {}).unwrap();
+    let reference = rows(&one);
+    assert_eq!(reference.len(), 12);
+    assert!(
+        reference.iter().all(|r| r.contains(",completed,")),
+        "{reference:#?}"
+    );
+    assert_eq!(rows(&two), reference);
+    // Two shards together are the whole study, each point once.
+    let mut joined = Vec::new();
+    for i in 1..=2 {
+        let out = dir.join(format!("shard{i}"));
+        let o = RunOptions {
+            shard: Some(Shard { index: i, count: 2 }),
+            ..options(&out, 2)
+        };
+        assert_eq!(study.run(&o, &|_| {}).unwrap().ran, 6);
+        joined.extend(rows(&out));
+    }
+    joined.sort_by_key(|r| r.split(',').next().unwrap().parse::<usize>().unwrap());
+    assert_eq!(joined, reference);
+    // The manifest holds the spec, the base configuration and the version.
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("study.json")).unwrap()).unwrap();
+    assert_eq!(manifest["points"], 12);
+    assert_eq!(manifest["base_config"]["servo"]["force_limit_n"], 800.0);
+    assert_eq!(manifest["sp120_version"], env!("CARGO_PKG_VERSION"));
+}
+
+#[test]
+fn a_killed_study_resumes_with_only_the_missing_points_and_the_same_rows() {
+    let dir = scratch("resume");
+    let spec = spec(&dir, "rapier", "");
+    let reference = dir.join("reference");
+    Study::read(&spec)
+        .unwrap()
+        .run(&options(&reference, 2), &|_| {})
+        .unwrap();
+    let out = dir.join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args(["study", "run", "--jobs", "1", "--out"])
+        .arg(&out)
+        .arg(&spec)
+        .spawn()
+        .unwrap();
+    let csv = out.join("runs.csv");
+    let started = std::time::Instant::now();
+    // Kill it once two rows are in: at most the run in flight is lost.
+    loop {
+        let n = std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count());
+        if n >= 3 {
+            break;
+        }
+        assert!(started.elapsed().as_secs() < 120, "no rows appeared");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the kill"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept = rows(&out).len();
+    assert!((2..12).contains(&kept), "{kept} rows before the resume");
+    // A row cut short by the kill is dropped and run again.
+    let mut text = std::fs::read_to_string(&csv).unwrap();
+    text.push_str("99,RSN68,switch");
+    std::fs::write(&csv, text).unwrap();
+    let out_resume = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args(["study", "run", "--resume", "--out"])
+        .arg(&out)
+        .arg(&spec)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out_resume.stdout);
+    assert!(
+        out_resume.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out_resume.stderr)
+    );
+    assert!(
+        stdout.contains(&format!("{} run now, {kept} already in", 12 - kept)),
+        "{stdout}"
+    );
+    assert_eq!(rows(&out), rows(&reference));
+}
+
+#[test]
+fn a_bad_spec_is_refused_before_any_run_naming_what_is_wrong() {
+    let dir = scratch("bad");
+    let good = std::fs::read_to_string(spec(&dir, "model", "")).unwrap();
+    let cases = [
+        (good.replace("controllers =", "controlers ="), "controlers"),
+        (
+            good.replace("[axes]", "[axes]\n\"servo.force_limit\" = [1.0]"),
+            "servo.force_limit",
+        ),
+        (
+            good.replace(
+                "[axes]",
+                "[axes]\n\"servo.position_gain_v_per_m\" = [\"high\"]",
+            ),
+            "position_gain_v_per_m",
+        ),
+        (good.replace("rsn = [68, 1158]", "rsn = [68, 4]"), "RSN 4"),
+        (
+            good.replace(
+                "rsn = [68, 1158]",
+                "rsn = [68]\npairs = [[\"nothere_x.csv\", \"nothere_y.csv\"]]",
+            ),
+            "nothere_x.csv",
+        ),
+        (
+            good.replace(
+                "controllers = [\"switching\", \"fixed:1\", \"independent\"]",
+                "controllers = []",
+            ),
+            "empty",
+        ),
+        (good.replace("[700.0, 800.0]", "[]"), "no values"),
+    ];
+    for (text, needle) in cases {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, &text).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_sp120"))
+            .args(["study", "run", "--out"])
+            .arg(dir.join("out"))
+            .arg(&path)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{needle}: accepted");
+        assert!(
+            err.contains(needle) && err.contains("bad.toml"),
+            "{needle}: {err}"
+        );
+        assert!(!dir.join("out").exists(), "{needle}: a run started");
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args(["study", "run", "--shard", "3/2", "--out"])
+        .arg(dir.join("out"))
+        .arg(dir.join("spec.toml"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("shard 3/2"));
+}
