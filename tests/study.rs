@@ -81,6 +81,22 @@ fn rows_do_not_depend_on_jobs_or_shards() {
     }
     joined.sort_by_key(|r| r.split(',').next().unwrap().parse::<usize>().unwrap());
     assert_eq!(joined, reference);
+    // merge joins them; a part twice or a part missing is refused, naming a point.
+    let parts = [dir.join("shard1"), dir.join("shard2")];
+    let merged = dir.join("merged");
+    assert_eq!(sp120::study::merge(&parts, &merged).unwrap(), 12);
+    assert_eq!(rows(&merged), reference);
+    let twice = sp120::study::merge(&[parts[0].clone(), parts[0].clone()], &dir.join("m2"))
+        .unwrap_err()
+        .to_string();
+    assert!(twice.contains("point 0 is also in"), "{twice}");
+    let missing = sp120::study::merge(&parts[..1], &dir.join("m3"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        missing.contains("6 of 12 points are missing") && missing.contains("1, 3, 5"),
+        "{missing}"
+    );
     // The manifest holds the spec, the base configuration and the version.
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(one.join("study.json")).unwrap()).unwrap();

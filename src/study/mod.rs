@@ -4,6 +4,7 @@
 //!
 //! A point's numbers depend only on the point: not on `jobs`, the order, the shard or a resume.
 
+mod merge;
 mod spec;
 mod table;
 
@@ -13,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{mpsc, Mutex};
 
+pub use merge::merge;
 pub use spec::{Record, RecordsSpec, SpecError, Study, StudySpec};
 pub use table::{header, Row};
 
@@ -41,8 +43,9 @@ pub enum StudyError {
         /// Why.
         source: std::io::Error,
     },
-    /// `runs.csv` exists but does not belong to this study.
-    #[error("{path} holds rows of another study ({reason}); use another --out or --resume with the same spec")]
+    /// A `runs.csv` or a part does not belong to this study, or the parts do not hold every
+    /// point once.
+    #[error("{path}: {reason}")]
     Mismatch {
         /// The file.
         path: String,

@@ -180,7 +180,9 @@ pub(super) fn completed(csv: &Path, header: &str) -> Result<BTreeSet<usize>, Stu
         Some(h) => {
             return Err(StudyError::Mismatch {
                 path: csv.display().to_string(),
-                reason: format!("its header is `{h}`"),
+                reason: format!(
+                    "holds rows of another study (its header is `{h}`): use another --out, or --resume with the same spec"
+                ),
             })
         }
     }

@@ -17,6 +17,19 @@ enum StudyCommand {
     /// Run a study spec: one supervised run per point, rows appended to DIR/runs.csv as they
     /// finish.
     Run(RunArgs),
+    /// Join the parts of a sharded study (each a --out DIR of `study run --shard`) into one,
+    /// failing on any point missing or in two parts.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, Args)]
+struct MergeArgs {
+    /// The parts' directories.
+    #[arg(value_name = "DIR", required = true)]
+    parts: Vec<PathBuf>,
+    /// The merged study's directory.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -42,6 +55,14 @@ struct RunArgs {
 pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
     match &args.command {
         StudyCommand::Run(a) => run_study(a),
+        StudyCommand::Merge(a) => {
+            let n = sp120::study::merge(&a.parts, &a.out)?;
+            println!(
+                "{n} points merged into {}",
+                a.out.join("runs.csv").display()
+            );
+            Ok(())
+        }
     }
 }
 
