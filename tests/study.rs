@@ -223,3 +223,64 @@ fn a_bad_spec_is_refused_before_any_run_naming_what_is_wrong() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("shard 3/2"));
 }
+
+#[test]
+fn the_report_computes_the_ratios_by_hand_from_runs_csv_alone() {
+    // Three records; fixed:1 is best on R1 and R3, fixed:2 on R2; switching trips on R3.
+    let dir = scratch("report");
+    let axes = vec![(
+        "servo.force_limit_n".to_string(),
+        vec![toml::Value::Float(700.0)],
+    )];
+    let header = sp120::study::header(&axes);
+    let width = header.split(',').count();
+    let col = |name: &str| header.split(',').position(|h| h == name).unwrap();
+    let mut csv = format!("{header}\n");
+    let runs = [
+        ("R1", "switching", Some(1.0)),
+        ("R1", "fixed:1", Some(2.0)),
+        ("R1", "fixed:2", Some(4.0)),
+        ("R2", "switching", Some(1.0)),
+        ("R2", "fixed:1", Some(4.0)),
+        ("R2", "fixed:2", Some(2.0)),
+        ("R3", "switching", None),
+        ("R3", "fixed:1", Some(2.0)),
+        ("R3", "fixed:2", Some(2.0)),
+    ];
+    for (i, (record, controller, score)) in runs.iter().enumerate() {
+        let mut cells = vec![String::new(); width];
+        cells[0] = i.to_string();
+        cells[1] = record.to_string();
+        cells[2] = controller.to_string();
+        cells[3] = "700.0".into();
+        match score {
+            Some(s) => {
+                cells[col("outcome")] = "completed".into();
+                cells[col("rms_roll_rad")] = format!("{s:e}");
+                cells[col("rms_pitch_rad")] = "0e0".into();
+                cells[col("rms_yaw_rad")] = "0e0".into();
+            }
+            None => {
+                cells[col("outcome")] = "tripped".into();
+                cells[col("error")] = "\"safety stop, axis 2\"".into();
+            }
+        }
+        csv.push_str(&cells.join(","));
+        csv.push('\n');
+    }
+    std::fs::write(dir.join("runs.csv"), csv).unwrap();
+    let md = sp120::study::report(&dir).unwrap();
+    assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), md);
+    let row = md.lines().find(|l| l.starts_with("| switching |")).unwrap();
+    let entries: Vec<&str> = row.split(" | ").collect();
+    // Oracle: 2 on every record, so 0.5, 0.5 and a loss: median 0.5, two of three won.
+    assert!(
+        entries[1].starts_with("0.500 [") && entries[1].ends_with("(2/3)"),
+        "{row}"
+    );
+    // Median fixed: 3, 3, 2: ratios 1/3, 1/3, loss.
+    assert!(entries[2].starts_with("0.333 ["), "{row}");
+    // Leave-one-out: on R1 the others pick fixed:2 (4), on R2 fixed:1 (4): 0.25, 0.25, loss.
+    assert!(entries[3].starts_with("0.250 ["), "{row}");
+    assert!(md.contains("switching 1"), "{md}");
+}

@@ -5,6 +5,7 @@
 //! A point's numbers depend only on the point: not on `jobs`, the order, the shard or a resume.
 
 mod merge;
+mod report;
 mod spec;
 mod table;
 
@@ -15,6 +16,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{mpsc, Mutex};
 
 pub use merge::merge;
+pub use report::{ratio_stat, report, RatioStat};
 pub use spec::{Record, RecordsSpec, SpecError, Study, StudySpec};
 pub use table::{header, Row};
 

@@ -17,6 +17,13 @@ enum StudyCommand {
     /// Run a study spec: one supervised run per point, rows appended to DIR/runs.csv as they
     /// finish.
     Run(RunArgs),
+    /// Write DIR/report.md from DIR/runs.csv alone: each controller against the fixed
+    /// masters (each, median, leave-one-out, the oracle) and independent tracking, per cell.
+    Report {
+        /// The study's directory.
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
+    },
     /// Join the parts of a sharded study (each a --out DIR of `study run --shard`) into one,
     /// failing on any point missing or in two parts.
     Merge(MergeArgs),
@@ -55,6 +62,11 @@ struct RunArgs {
 pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
     match &args.command {
         StudyCommand::Run(a) => run_study(a),
+        StudyCommand::Report { dir } => {
+            print!("{}", sp120::study::report(dir)?);
+            eprintln!("written to {}", dir.join("report.md").display());
+            Ok(())
+        }
         StudyCommand::Merge(a) => {
             let n = sp120::study::merge(&a.parts, &a.out)?;
             println!(
