@@ -11,7 +11,6 @@ use sp120::backend::emulated::emulated_drives;
 use sp120::backend::{BackendError, Lifecycle, ServoBackend};
 use sp120::config::Config;
 use sp120::kinematics::inverse;
-use sp120::plant::{ModelPlant, RapierPlant};
 use sp120::platform::Platform;
 
 type Factory = Box<dyn Fn(&Config, &Platform) -> Box<dyn ServoBackend>>;
@@ -32,35 +31,11 @@ fn backends() -> Vec<(&'static str, Factory)> {
         ),
         (
             "model",
-            Box::new(|c: &Config, p: &Platform| {
-                Box::new(
-                    ModelPlant::new(
-                        p,
-                        &c.kinematics,
-                        c.plant.model,
-                        c.servo,
-                        c.run.control_period_s,
-                        &p.cockpit.home,
-                    )
-                    .unwrap(),
-                ) as Box<dyn ServoBackend>
-            }),
+            Box::new(|c: &Config, p: &Platform| common::simulated_plant(c, p, false)),
         ),
         (
             "rapier",
-            Box::new(|c: &Config, p: &Platform| {
-                Box::new(
-                    RapierPlant::new(
-                        p,
-                        &c.kinematics,
-                        c.plant.rapier,
-                        c.servo,
-                        c.run.control_period_s,
-                        &p.cockpit.home,
-                    )
-                    .unwrap(),
-                ) as Box<dyn ServoBackend>
-            }),
+            Box::new(|c: &Config, p: &Platform| common::simulated_plant(c, p, true)),
         ),
         (
             "emulated",

@@ -94,32 +94,7 @@ fn a_slider_without_limits_is_rejected() {
 /// The mean force a plant measures over its third second holding home (the rapier plant's
 /// read-back still rings after one second).
 fn held_forces(p: &Platform, c: &Config, rapier: bool) -> [f64; 6] {
-    use sp120::backend::ServoBackend;
-    let mut b: Box<dyn ServoBackend> = if rapier {
-        Box::new(
-            sp120::plant::RapierPlant::new(
-                p,
-                &c.kinematics,
-                c.plant.rapier,
-                c.servo,
-                c.run.control_period_s,
-                &p.cockpit.home,
-            )
-            .unwrap(),
-        )
-    } else {
-        Box::new(
-            sp120::plant::ModelPlant::new(
-                p,
-                &c.kinematics,
-                c.plant.model,
-                c.servo,
-                c.run.control_period_s,
-                &p.cockpit.home,
-            )
-            .unwrap(),
-        )
-    };
+    let mut b = common::simulated_plant(c, p, rapier);
     b.configure().unwrap();
     b.enable().unwrap();
     let s = b.read().unwrap();

@@ -120,3 +120,37 @@ pub fn run_bare(
     )
     .expect("run")
 }
+
+/// A simulated plant of the config at rest at home: the rapier plant or the model plant.
+pub fn simulated_plant(
+    c: &Config,
+    p: &Platform,
+    rapier: bool,
+) -> Box<dyn sp120::backend::ServoBackend> {
+    let t = c.run.control_period_s;
+    if rapier {
+        Box::new(
+            sp120::plant::RapierPlant::new(
+                p,
+                &c.kinematics,
+                c.plant.rapier,
+                c.servo,
+                t,
+                &p.cockpit.home,
+            )
+            .expect("rapier plant"),
+        )
+    } else {
+        Box::new(
+            sp120::plant::ModelPlant::new(
+                p,
+                &c.kinematics,
+                c.plant.model,
+                c.servo,
+                t,
+                &p.cockpit.home,
+            )
+            .expect("model plant"),
+        )
+    }
+}
