@@ -89,7 +89,20 @@ fn rows_do_not_depend_on_jobs_or_shards() {
     let twice = sp120::study::merge(&[parts[0].clone(), parts[0].clone()], &dir.join("m2"))
         .unwrap_err()
         .to_string();
-    assert!(twice.contains("point 0 is also in"), "{twice}");
+    // The first row of the file, whichever point finished first, is the one named.
+    let first = std::fs::read_to_string(parts[0].join("runs.csv")).unwrap();
+    let first = first
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(
+        twice.contains(&format!("point {first} is also in")),
+        "{twice}"
+    );
     let missing = sp120::study::merge(&parts[..1], &dir.join("m3"))
         .unwrap_err()
         .to_string();
