@@ -116,6 +116,11 @@ fn rows_do_not_depend_on_jobs_or_shards() {
     assert_eq!(manifest["points"], 12);
     assert_eq!(manifest["base_config"]["servo"]["force_limit_n"], 800.0);
     assert_eq!(manifest["sp120_version"], env!("CARGO_PKG_VERSION"));
+    // The report draws the ratio against the force limit, its one axis with two values.
+    let md = sp120::study::report(&one).unwrap();
+    assert!(md.contains("![ratio_vs_servo_force_limit_n.png]"), "{md}");
+    let png = std::fs::read(one.join("ratio_vs_servo_force_limit_n.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
 }
 
 #[test]

@@ -123,6 +123,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Drawing style.
     pub style: Style,
+    /// The colour (RGB); `None` takes the palette's colour for the series' position.
+    pub color: Option<(u8, u8, u8)>,
 }
 
 impl Series {
@@ -132,6 +134,7 @@ impl Series {
             name: name.into(),
             points,
             style: Style::Line,
+            color: None,
         }
     }
 
@@ -141,7 +144,14 @@ impl Series {
             name: name.into(),
             points,
             style: Style::Points,
+            color: None,
         }
+    }
+
+    /// The same series in `rgb`, so a quantity keeps its colour from figure to figure.
+    pub fn with_color(mut self, rgb: (u8, u8, u8)) -> Self {
+        self.color = Some(rgb);
+        self
     }
 }
 
@@ -417,7 +427,7 @@ fn draw(plot: &LinePlot, data: &[Vec<(f64, f64)>], path: &Path) -> Result<(), Pl
         .draw()
         .map_err(|e| err(&e))?;
     for (i, (series, points)) in plot.series.iter().zip(data).enumerate() {
-        let (r, g, b) = COLOURS[i % COLOURS.len()];
+        let (r, g, b) = series.color.unwrap_or(COLOURS[i % COLOURS.len()]);
         let color = RGBColor(r, g, b).to_rgba();
         let stroke = color.stroke_width(2);
         if matches!(series.style, Style::Line | Style::LineAndPoints) {

@@ -403,6 +403,7 @@ fn write_report(
                     name: label,
                     points: pts,
                     style: Style::LineAndPoints,
+                    color: None,
                 });
             }
             write_png(&plot, &dir.join(format!("rate_{name}.png")))?;
