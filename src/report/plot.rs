@@ -304,7 +304,7 @@ fn label_count(scale: Scale, low: f64, high: f64) -> usize {
 }
 
 /// Series colours: the ten Tableau colours, dark enough on white and distinct in print.
-const COLOURS: [(u8, u8, u8); 10] = [
+pub const COLOURS: [(u8, u8, u8); 10] = [
     (31, 119, 180),
     (214, 39, 40),
     (44, 160, 44),

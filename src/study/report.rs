@@ -370,23 +370,17 @@ struct Figures {
 /// A cell's axis values, a controller and its ratio to the leave-one-out fixed master.
 type CellStat = (Vec<(String, String)>, String, RatioStat);
 
-/// One colour per controller label, the same in every figure.
+/// One colour per controller label, the same in every figure: the palette's first three for
+/// switching, independent and governed, the rest for the fixed masters by their axis.
 fn controller_color(label: &str) -> (u8, u8, u8) {
+    use crate::report::plot::COLOURS;
     match label {
-        "switching" => (214, 39, 40),
-        "independent" => (31, 119, 180),
-        "governed" => (44, 160, 44),
+        "switching" => COLOURS[1],
+        "independent" => COLOURS[0],
+        "governed" => COLOURS[2],
         _ => {
-            // The fixed masters in greys and browns by their axis.
-            let i = label.bytes().last().map_or(0, |b| b.wrapping_sub(b'1')) as usize;
-            [
-                (140, 86, 75),
-                (127, 127, 127),
-                (188, 189, 34),
-                (148, 103, 189),
-                (23, 190, 207),
-                (227, 119, 194),
-            ][i % 6]
+            let axis = label.bytes().last().map_or(0, |b| b.wrapping_sub(b'1')) as usize;
+            COLOURS[3 + axis % (COLOURS.len() - 3)]
         }
     }
 }
