@@ -8,7 +8,7 @@
 
 mod layers;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde::Deserialize;
 
@@ -91,28 +91,7 @@ pub struct Config {
 impl Config {
     /// The shipped defaults.
     pub fn shipped() -> Result<Self, ConfigError> {
-        Self::with_overlays::<&Path>(&[])
-    }
-
-    /// The shipped defaults with the given overlay files applied in order.
-    pub fn with_overlays<P: AsRef<Path>>(overlays: &[P]) -> Result<Self, ConfigError> {
-        let texts = overlays
-            .iter()
-            .map(|p| {
-                let path = p.as_ref();
-                std::fs::read_to_string(path)
-                    .map(|t| (path.display().to_string(), t))
-                    .map_err(|source| ConfigError::Io {
-                        path: path.to_path_buf(),
-                        source,
-                    })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let named: Vec<(&str, &str)> = texts
-            .iter()
-            .map(|(n, t)| (n.as_str(), t.as_str()))
-            .collect();
-        Self::from_overlay_texts(&named)
+        ConfigSources::new().resolve()
     }
 
     /// The shipped defaults with overlays given as `(name, TOML text)` pairs; the name is used

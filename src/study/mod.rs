@@ -157,35 +157,42 @@ impl Study {
         out
     }
 
-    /// Runs one point: builds its scenario and runs its controller, supervised. A point that
-    /// cannot be built or fails is a row too.
-    pub fn run_point(&self, point: &Point) -> Row {
-        let started = std::time::Instant::now();
-        let stop = AtomicBool::new(false);
-        let axes: Vec<(&str, toml::Value)> = point
+    /// Runs the points of one cell (one record and one set of axis values, several
+    /// controllers): the scenario is built once and every controller runs on it, supervised.
+    /// A cell that cannot be built, or a run that fails, is a row too.
+    pub fn run_cell(&self, cell: &[&Point], emit: &mut dyn FnMut(Row)) {
+        let Some(first) = cell.first() else {
+            return;
+        };
+        let axes: Vec<(&str, toml::Value)> = first
             .axes
             .iter()
             .map(|(k, v)| (k.as_str(), v.clone()))
             .collect();
         let built = self
-            .sources(&axes, point.record.as_ref())
+            .sources(&axes, first.record.as_ref())
             .and_then(|s| s.resolve())
             .map_err(|e| e.to_string())
             .and_then(|config| {
                 let platform = Platform::shipped(&config.platform).map_err(|e| e.to_string())?;
                 Scenario::build(config, platform).map_err(|e| error_chain(&e))
             });
-        let result = built.map(|scenario| {
-            let scale = scenario.ground_motion.as_ref().map(|g| g.scale_factor);
-            let request = RunRequest::new(&scenario).controller(point.controller);
-            let period = scenario.plan.period_s();
-            (
-                scale,
-                period,
-                session::run(&scenario, &request, &mut NoObserver, &stop),
-            )
-        });
-        Row::of(point, result, started.elapsed().as_secs_f64())
+        let stop = AtomicBool::new(false);
+        for point in cell {
+            let started = std::time::Instant::now();
+            let result = match &built {
+                Err(e) => Err(e.clone()),
+                Ok(scenario) => {
+                    let request = RunRequest::new(scenario).controller(point.controller);
+                    Ok((
+                        scenario.ground_motion.as_ref().map(|g| g.scale_factor),
+                        scenario.plan.period_s(),
+                        session::run(scenario, &request, &mut NoObserver, &stop),
+                    ))
+                }
+            };
+            emit(Row::of(point, result, started.elapsed().as_secs_f64()));
+        }
     }
 
     /// Runs the study (or its shard) into `options.out`: `study.json`, then one `runs.csv` row
@@ -217,6 +224,14 @@ impl Study {
             })
             .collect();
         let todo: Vec<&Point> = points.iter().filter(|p| !done.contains(&p.index)).collect();
+        // Consecutive points of one record and one set of axis values share their scenario.
+        let mut cells: Vec<Vec<&Point>> = Vec::new();
+        for p in &todo {
+            match cells.last_mut() {
+                Some(c) if c[0].record == p.record && c[0].axes == p.axes => c.push(p),
+                _ => cells.push(vec![p]),
+            }
+        }
         self.write_manifest(&options.out.join("study.json"))?;
         let mut file = std::fs::OpenOptions::new()
             .create(true)
@@ -232,17 +247,17 @@ impl Study {
         let (tx, rx) = mpsc::channel::<Row>();
         let failed = Mutex::new(None);
         std::thread::scope(|scope| {
-            for _ in 0..options.jobs.max(1).min(todo.len().max(1)) {
+            for _ in 0..options.jobs.max(1).min(cells.len().max(1)) {
                 let tx = tx.clone();
-                let (next, todo) = (&next, &todo);
+                let (next, cells) = (&next, &cells);
                 scope.spawn(move || loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(point) = todo.get(i) else {
+                    let Some(cell) = cells.get(i) else {
                         break;
                     };
-                    if tx.send(self.run_point(point)).is_err() {
-                        break;
-                    }
+                    self.run_cell(cell, &mut |row| {
+                        let _ = tx.send(row);
+                    });
                 });
             }
             drop(tx);
