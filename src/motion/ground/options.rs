@@ -42,7 +42,8 @@ pub struct GroundMotionOptions {
     /// Corner of a zero-phase low-pass applied in model time before
     /// resampling, Hz, or `None` for no low-pass. It must be below the
     /// output Nyquist frequency to prevent aliasing when the control period
-    /// is longer than the record's. Recommended 25 (a quarter of a 100 Hz
+    /// is longer than the record's. At or above the record's own Nyquist
+    /// frequency (in model time) it is skipped, with a note. Recommended 25 (a quarter of a 100 Hz
     /// control rate: −48 dB at the 50 Hz Nyquist with order 4).
     pub lowpass_corner_hz: Option<f64>,
     /// Length of each end taper, s. It should cover at least one period of
@@ -114,11 +115,13 @@ impl GroundMotionOptions {
             );
         }
         if let Some(f) = self.lowpass_corner_hz {
-            if !(f.is_finite() && f > self.highpass_corner_hz && f < nyquist_hz) {
+            // At or above the record's Nyquist the filter has nothing to remove and is skipped
+            // (a note says so): the default 25 Hz then serves 100 Hz and 50 Hz records alike.
+            if !(f.is_finite() && f > self.highpass_corner_hz) {
                 return bad(
                     "lowpass_corner_hz",
                     format!(
-                        "must be between the high-pass corner {} Hz and the record's Nyquist {nyquist_hz} Hz, got {f}",
+                        "must be a frequency above the high-pass corner {} Hz, got {f}",
                         self.highpass_corner_hz
                     ),
                 );

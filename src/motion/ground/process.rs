@@ -101,8 +101,7 @@ fn render(
 ) -> Result<GroundTrajectory, GroundMotionError> {
     let [length, time, velocity, accel] = scale_factors(law, lambda);
     let dt_model = proto.sample_period_s * time;
-    let lowpass = options
-        .lowpass_corner_hz
+    let lowpass = effective_lowpass_hz(options, dt_model)
         .map(|f| Butterworth::low_pass(options.filter_order, f, dt_model))
         .transpose()?;
     let convert = |x: &[f64], k: f64| -> Result<Vec<f64>, GroundMotionError> {
@@ -194,6 +193,12 @@ where
     Ok(ProcessedGroundMotion { trajectory, report })
 }
 
+/// The low-pass corner actually applied: none when the configured one is not below the
+/// record's Nyquist frequency in model time (the record holds nothing above it).
+fn effective_lowpass_hz(options: &GroundMotionOptions, dt_model: f64) -> Option<f64> {
+    options.lowpass_corner_hz.filter(|&f| f < 0.5 / dt_model)
+}
+
 fn build_report(
     motion: &GroundMotion,
     options: &GroundMotionOptions,
@@ -221,8 +226,15 @@ fn build_report(
     }
     let dt_model = motion.sample_period_s * time;
     let out_nyquist_hz = 0.5 / options.control_period_s;
+    let lowpass_hz = effective_lowpass_hz(options, dt_model);
+    if let (Some(f), None) = (options.lowpass_corner_hz, lowpass_hz) {
+        notes.push(format!(
+            "low-pass corner {f} Hz is not below the record's Nyquist frequency {} Hz: no low-pass applied",
+            0.5 / dt_model
+        ));
+    }
     if options.control_period_s > dt_model * (1.0 + 1e-9) {
-        match options.lowpass_corner_hz {
+        match lowpass_hz {
             None => notes.push(format!(
                 "downsampled from {dt_model} s to {} s without a low-pass: content above {out_nyquist_hz} Hz aliases",
                 options.control_period_s
@@ -244,7 +256,7 @@ fn build_report(
         baseline_degree: options.baseline_degree,
         highpass_corner_hz: options.highpass_corner_hz,
         filter_order: options.filter_order,
-        lowpass_corner_hz: options.lowpass_corner_hz,
+        lowpass_corner_hz: lowpass_hz,
         taper_s: options.taper_s,
         scaling: options.scaling,
         scale_factor: lambda,
@@ -392,5 +404,17 @@ mod tests {
         o.lowpass_corner_hz = None;
         let r = process_ground_motion(&m, &o, |_| true).unwrap();
         assert!(r.report.notes.iter().any(|n| n.contains("aliases")));
+        // A corner at the record's Nyquist frequency has nothing to remove: skipped, said so,
+        // and the result is the unfiltered one exactly.
+        let mut at = options(ScalingLaw::Amplitude);
+        at.lowpass_corner_hz = Some(0.5 / m.sample_period_s);
+        let skipped = process_ground_motion(&m, &at, |_| true).unwrap();
+        assert_eq!(skipped.report.lowpass_corner_hz, None);
+        assert!(skipped
+            .report
+            .notes
+            .iter()
+            .any(|n| n.contains("no low-pass applied")));
+        assert_eq!(skipped.trajectory.position_m, r.trajectory.position_m);
     }
 }

@@ -94,7 +94,8 @@ pub struct ProcessingReport {
     pub highpass_corner_hz: f64,
     /// Order of each Butterworth pass.
     pub filter_order: usize,
-    /// Anti-alias low-pass corner, Hz (model time), if any.
+    /// Anti-alias low-pass corner applied, Hz (model time), if any: none when the configured
+    /// one is not below the record's Nyquist frequency.
     pub lowpass_corner_hz: Option<f64>,
     /// Length of each end taper, s (prototype time).
     pub taper_s: f64,
