@@ -302,3 +302,106 @@ fn the_report_computes_the_ratios_by_hand_from_runs_csv_alone() {
     assert!(entries[3].starts_with("0.250 ["), "{row}");
     assert!(md.contains("switching 1"), "{md}");
 }
+
+#[test]
+fn the_slurm_scripts_run_each_shard_and_merge_to_the_local_rows() {
+    // The scripts are bash with #SBATCH comments: run by hand with the task index Slurm sets,
+    // they must give the local run's rows (tests/slurm/roundtrip.sh does it on a real Slurm).
+    let dir = scratch("slurm");
+    let spec = spec(&dir, "model", "");
+    let study = Study::read(&spec).unwrap();
+    let local = dir.join("local");
+    study.run(&options(&local, 2), &|_| {}).unwrap();
+    let out = dir.join("cluster");
+    let bin = env!("CARGO_BIN_EXE_sp120");
+    let status = Command::new(bin)
+        .args(["study", "slurm"])
+        .arg(&spec)
+        .arg("--out")
+        .arg(&out)
+        .args(["--array", "2"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    for task in ["1", "2"] {
+        let status = Command::new("bash")
+            .arg(out.join("slurm/array.sbatch"))
+            .env("SLURM_ARRAY_TASK_ID", task)
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .status()
+            .unwrap();
+        assert!(status.success(), "task {task}");
+        assert_eq!(rows(&out.join("parts").join(task)).len(), 6);
+    }
+    let merged = Command::new("bash")
+        .arg(out.join("slurm/merge.sbatch"))
+        .output()
+        .unwrap();
+    assert!(merged.status.success(), "{merged:?}");
+    assert_eq!(rows(&out), rows(&local));
+    assert!(out.join("report.md").is_file());
+    // More tasks than points is refused before anything is written.
+    let refused = Command::new(bin)
+        .args(["study", "slurm"])
+        .arg(&spec)
+        .arg("--out")
+        .arg(dir.join("none"))
+        .args(["--array", "13"])
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        err.contains("--array 13") && err.contains("12 points"),
+        "{err}"
+    );
+    assert!(!dir.join("none").exists());
+}
+
+#[test]
+fn the_report_draws_the_regime_map_and_the_scatter_when_force_and_amplitude_vary() {
+    let dir = scratch("regime");
+    let axes = vec![
+        (
+            "motion.ground_motion.scale_fraction".to_string(),
+            vec![toml::Value::Float(1.0)],
+        ),
+        (
+            "servo.force_limit_n".to_string(),
+            vec![toml::Value::Float(600.0), toml::Value::Float(800.0)],
+        ),
+    ];
+    let header = sp120::study::header(&axes);
+    let width = header.split(',').count();
+    let col = |name: &str| header.split(',').position(|h| h == name).unwrap();
+    let mut csv = format!("{header}\n");
+    let mut i = 0;
+    for force in ["600.0", "800.0"] {
+        for record in ["R1", "R2"] {
+            for (controller, score) in [("switching", 1.0), ("fixed:1", 2.0), ("fixed:2", 3.0)] {
+                let mut cells = vec![String::new(); width];
+                cells[0] = i.to_string();
+                cells[1] = record.into();
+                cells[2] = controller.into();
+                cells[col("motion.ground_motion.scale_fraction")] = "1.0".into();
+                cells[col("servo.force_limit_n")] = force.into();
+                cells[col("outcome")] = "completed".into();
+                cells[col("rms_roll_rad")] = format!("{score:e}");
+                cells[col("rms_pitch_rad")] = "0e0".into();
+                cells[col("rms_yaw_rad")] = "0e0".into();
+                csv.push_str(&cells.join(","));
+                csv.push('\n');
+                i += 1;
+            }
+        }
+    }
+    std::fs::write(dir.join("runs.csv"), csv).unwrap();
+    let md = sp120::study::report(&dir).unwrap();
+    for figure in ["regime_switching.png", "scatter_records.png"] {
+        assert!(md.contains(&format!("![{figure}]")), "{md}");
+        let png = std::fs::read(dir.join(figure)).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+    }
+    // No map for a controller that is a fixed master.
+    assert!(!dir.join("regime_fixed_1.png").exists());
+}

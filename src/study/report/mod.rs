@@ -13,6 +13,11 @@ use std::path::Path;
 
 use super::StudyError;
 
+mod figures;
+mod regime;
+
+use figures::{CellRuns, Figures};
+
 /// Bootstrap resamples per interval.
 const RESAMPLES: usize = 2000;
 
@@ -332,9 +337,7 @@ pub fn report(dir: &Path) -> Result<String, StudyError> {
                         .map(|(a, b)| ratio(*a, *b))
                         .collect();
                     let s = ratio_stat(&ratios, (c * 1000 + k * 37 + j) as u64);
-                    if comparators[j].0 == "leave-one-out fixed" {
-                        figures.add(&runs[0].axes, ctl, s);
-                    }
+                    figures.stat(&runs[0].axes, ctl, &comparators[j].0, s);
                     format!(
                         "{} [{}, {}] ({}/{})",
                         fmt(s.median),
@@ -347,6 +350,33 @@ pub fn report(dir: &Path) -> Result<String, StudyError> {
                 .collect();
             let _ = writeln!(md, "| {ctl} | {} |", entries.join(" | "));
         }
+        let oracle = comparators
+            .iter()
+            .find(|(n, _)| n == "best fixed (oracle)")
+            .map(|(_, v)| v.clone());
+        figures.cell(CellRuns {
+            axes: runs[0].axes.clone(),
+            records: records.len(),
+            stopped: controllers
+                .iter()
+                .map(|ctl| {
+                    let n = records.iter().filter(|r| score(r, ctl).is_none()).count();
+                    (ctl.to_string(), n)
+                })
+                .collect(),
+            scores: oracle.map_or_else(Vec::new, |oracle| {
+                controllers
+                    .iter()
+                    .flat_map(|ctl| {
+                        records
+                            .iter()
+                            .zip(&oracle)
+                            .map(|(r, o)| (ctl.to_string(), score(r, ctl), *o))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect()
+            }),
+        });
     }
     for name in figures.write(dir)? {
         let _ = writeln!(md, "\n![{name}]({name})");
@@ -357,139 +387,6 @@ pub fn report(dir: &Path) -> Result<String, StudyError> {
         source: e.source,
     })?;
     Ok(md)
-}
-
-/// The figures: each controller's median ratio to the leave-one-out fixed master (the one a
-/// user could pick in advance) against every numeric axis with more than one value, one line
-/// per controller and combination of the other axes, with its bootstrap interval as points.
-#[derive(Default)]
-struct Figures {
-    stats: Vec<CellStat>,
-}
-
-/// A cell's axis values, a controller and its ratio to the leave-one-out fixed master.
-type CellStat = (Vec<(String, String)>, String, RatioStat);
-
-/// One colour per controller label, the same in every figure: the palette's first three for
-/// switching, independent and governed, the rest for the fixed masters by their axis.
-fn controller_color(label: &str) -> (u8, u8, u8) {
-    use crate::report::plot::COLOURS;
-    match label {
-        "switching" => COLOURS[1],
-        "independent" => COLOURS[0],
-        "governed" => COLOURS[2],
-        _ => {
-            let axis = label.bytes().last().map_or(0, |b| b.wrapping_sub(b'1')) as usize;
-            COLOURS[3 + axis % (COLOURS.len() - 3)]
-        }
-    }
-}
-
-impl Figures {
-    fn add(&mut self, axes: &[(String, String)], controller: &str, stat: RatioStat) {
-        self.stats
-            .push((axes.to_vec(), controller.to_string(), stat));
-    }
-
-    /// Writes the figures into `dir`; returns their file names.
-    fn write(&self, dir: &Path) -> Result<Vec<String>, StudyError> {
-        use crate::report::plot::{write_png, LinePlot, Series};
-        let Some((first, _, _)) = self.stats.first() else {
-            return Ok(Vec::new());
-        };
-        let mut names = Vec::new();
-        for (a, (key, _)) in first.iter().enumerate() {
-            let numeric = |v: &str| v.parse::<f64>().ok();
-            let mut values: Vec<f64> = self
-                .stats
-                .iter()
-                .filter_map(|(ax, _, _)| numeric(&ax[a].1))
-                .collect();
-            values.sort_by(f64::total_cmp);
-            values.dedup();
-            if values.len() < 2
-                || self
-                    .stats
-                    .iter()
-                    .any(|(ax, _, _)| numeric(&ax[a].1).is_none())
-            {
-                continue;
-            }
-            // Lines: controller x the other axes' values.
-            let mut lines: BTreeMap<(String, String), Vec<(f64, RatioStat)>> = BTreeMap::new();
-            for (ax, ctl, s) in &self.stats {
-                if ctl.starts_with("fixed") {
-                    continue;
-                }
-                let others: Vec<String> = ax
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != a)
-                    .filter(|(i, _)| {
-                        // Only axes that vary label a line.
-                        let mut vs: Vec<&str> = self
-                            .stats
-                            .iter()
-                            .map(|(x, _, _)| x[*i].1.as_str())
-                            .collect();
-                        vs.sort();
-                        vs.dedup();
-                        vs.len() > 1
-                    })
-                    .map(|(_, (k, v))| format!("{k} = {v}"))
-                    .collect();
-                let x = numeric(&ax[a].1).unwrap_or(f64::NAN);
-                lines
-                    .entry((ctl.clone(), others.join(", ")))
-                    .or_default()
-                    .push((x, *s));
-            }
-            let mut plot = LinePlot::new(
-                format!("RMS attitude error over the leave-one-out fixed master, vs {key}"),
-                key,
-                "median ratio over records [-] (points: 95 % interval)",
-            );
-            let mut any = false;
-            for ((ctl, others), mut pts) in lines {
-                pts.sort_by(|p, q| p.0.total_cmp(&q.0));
-                let finite = |v: f64| v.is_finite();
-                let name = if others.is_empty() {
-                    ctl.clone()
-                } else {
-                    format!("{ctl} ({others})")
-                };
-                let color = controller_color(&ctl);
-                let mid: Vec<(f64, f64)> = pts
-                    .iter()
-                    .filter(|(_, s)| finite(s.median))
-                    .map(|(x, s)| (*x, s.median))
-                    .collect();
-                let bounds: Vec<(f64, f64)> = pts
-                    .iter()
-                    .flat_map(|(x, s)| [(*x, s.interval[0]), (*x, s.interval[1])])
-                    .filter(|(_, y)| finite(*y))
-                    .collect();
-                if !mid.is_empty() {
-                    any = true;
-                    plot = plot.series(Series::line(name.clone(), mid).with_color(color));
-                }
-                if !bounds.is_empty() {
-                    plot = plot
-                        .series(Series::points(format!("{name} 95 %"), bounds).with_color(color));
-                }
-            }
-            if !any {
-                continue;
-            }
-            let file = format!("ratio_vs_{}.png", key.replace('.', "_"));
-            write_png(&plot, &dir.join(&file)).map_err(|e| StudyError::Mismatch {
-                path: dir.join(&file).display().to_string(),
-                reason: format!("drawing the figure: {e}"),
-            })?;
-            names.push(file);
-        }
-        Ok(names)
-    }
 }
 
 fn fmt(v: f64) -> String {
