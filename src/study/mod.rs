@@ -6,6 +6,7 @@
 
 mod merge;
 mod report;
+mod slurm;
 mod spec;
 mod table;
 
@@ -17,6 +18,7 @@ use std::sync::{mpsc, Mutex};
 
 pub use merge::merge;
 pub use report::{ratio_stat, report, RatioStat};
+pub use slurm::{SlurmFiles, SlurmJob};
 pub use spec::{Record, RecordsSpec, SpecError, Study, StudySpec};
 pub use table::{header, Row};
 

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
-use sp120::study::{RunOptions, Shard, Study};
+use sp120::study::{RunOptions, Shard, SlurmJob, Study};
 
 /// Arguments of `sp120 study`.
 #[derive(Debug, Args)]
@@ -27,6 +27,37 @@ enum StudyCommand {
     /// Join the parts of a sharded study (each a --out DIR of `study run --shard`) into one,
     /// failing on any point missing or in two parts.
     Merge(MergeArgs),
+    /// Write (and with --submit, submit) a Slurm job array, one shard per task, and a merge
+    /// job that depends on it: DIR/slurm/{array.sbatch,merge.sbatch,submit.sh}.
+    Slurm(SlurmArgs),
+}
+
+#[derive(Debug, Args)]
+struct SlurmArgs {
+    /// The study spec.
+    #[arg(value_name = "SPEC.toml")]
+    spec: PathBuf,
+    /// The study's output directory, on a file system every node sees.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Tasks in the array (each runs shard i/N).
+    #[arg(long, value_name = "N")]
+    array: usize,
+    /// CPUs per task (each task runs that many points at once).
+    #[arg(long, default_value_t = 1)]
+    cpus_per_task: usize,
+    /// The partition (default: the cluster's).
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit per task, in Slurm's format (e.g. 30:00).
+    #[arg(long)]
+    time: Option<String>,
+    /// The sp120 binary the nodes run (default: this one).
+    #[arg(long, value_name = "PATH")]
+    sp120: Option<PathBuf>,
+    /// Submit with sbatch after writing the scripts.
+    #[arg(long)]
+    submit: bool,
 }
 
 #[derive(Debug, Args)]
@@ -67,6 +98,7 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
             eprintln!("written to {}", dir.join("report.md").display());
             Ok(())
         }
+        StudyCommand::Slurm(a) => slurm(a),
         StudyCommand::Merge(a) => {
             let n = sp120::study::merge(&a.parts, &a.out)?;
             println!(
@@ -116,5 +148,45 @@ fn run_study(args: &RunArgs) -> anyhow::Result<()> {
         args.out.join("runs.csv").display(),
         started.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+fn slurm(args: &SlurmArgs) -> anyhow::Result<()> {
+    // The spec is checked whole here, so that a bad one fails now and not on the cluster.
+    let study = Study::read(&args.spec)?;
+    let points = study.points_len();
+    anyhow::ensure!(
+        (1..=points).contains(&args.array),
+        "--array {}: the study has {points} points, so 1 to {points} tasks",
+        args.array
+    );
+    let binary = match &args.sp120 {
+        Some(p) => p.clone(),
+        None => std::env::current_exe()?,
+    };
+    let mut job = SlurmJob::new(&args.spec, &args.out, args.array, &binary)?;
+    job.cpus_per_task = args.cpus_per_task.max(1);
+    job.partition.clone_from(&args.partition);
+    job.time_limit.clone_from(&args.time);
+    let files = job.write()?;
+    println!(
+        "{points} points in {} tasks: {}, {}",
+        args.array,
+        files.array.display(),
+        files.merge.display()
+    );
+    if args.submit {
+        let status = std::process::Command::new("bash")
+            .arg(&files.submit)
+            .status()
+            .map_err(|e| anyhow::anyhow!("running {}: {e}", files.submit.display()))?;
+        anyhow::ensure!(
+            status.success(),
+            "{} failed: {status}",
+            files.submit.display()
+        );
+    } else {
+        println!("submit with: bash {}", files.submit.display());
+    }
     Ok(())
 }
