@@ -26,6 +26,7 @@ fn bench(c: &mut Criterion) {
                     jobs,
                     resume: false,
                     shard: None,
+                    record: false,
                 };
                 study.run(&o, &|_| {}).expect("study")
             })

@@ -50,6 +50,7 @@ fn options(out: &Path, jobs: usize) -> RunOptions {
         jobs,
         resume: false,
         shard: None,
+        record: false,
     }
 }
 
@@ -404,4 +405,52 @@ fn the_report_draws_the_regime_map_and_the_scatter_when_force_and_amplitude_vary
     }
     // No map for a controller that is a fixed master.
     assert!(!dir.join("regime_fixed_1.png").exists());
+}
+
+#[test]
+fn record_writes_one_readable_recording_per_point() {
+    let dir = scratch("record");
+    let text = std::fs::read_to_string(spec(&dir, "model", ""))
+        .unwrap()
+        .replace("rsn = [68, 1158]", "rsn = [68]")
+        .replace("[700.0, 800.0]", "[800.0]")
+        .replace("[20.0]", "[2.0]");
+    std::fs::write(dir.join("spec.toml"), text).unwrap();
+    let study = Study::read(&dir.join("spec.toml")).unwrap();
+    let out = dir.join("out");
+    let o = RunOptions {
+        record: true,
+        ..options(&out, 2)
+    };
+    study.run(&o, &|_| {}).unwrap();
+    let mut files: Vec<String> = std::fs::read_dir(out.join("recordings"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["point-0.rrd", "point-1.rrd", "point-2.rrd"]);
+    // The same rows as without recordings, and each file a complete Rerun recording.
+    let bare = dir.join("bare");
+    study.run(&options(&bare, 2), &|_| {}).unwrap();
+    assert_eq!(rows(&out), rows(&bare));
+    // Decoded by rerun's own decoder: every cycle of the row's run is on the cycle timeline.
+    let text = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let cycles_col = header.iter().position(|h| *h == "cycles").unwrap();
+    for line in text.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let cycles: usize = cells[cycles_col].parse().unwrap();
+        let summary = sp120::recording::read::summarize(
+            &out.join("recordings")
+                .join(format!("point-{}.rrd", cells[0])),
+        )
+        .unwrap();
+        let on_cycle = summary
+            .entities
+            .values()
+            .map(|e| e.count(sp120::recording::schema::TIMELINE_CYCLE))
+            .max()
+            .unwrap();
+        assert!(cycles > 100 && on_cycle == cycles, "{on_cycle} of {cycles}");
+    }
 }

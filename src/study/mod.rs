@@ -24,9 +24,10 @@ pub use table::{header, Row};
 
 use crate::controller::ControllerKind;
 use crate::platform::Platform;
+use crate::recording::{ServeOptions, SinkOptions};
 use crate::run::NoObserver;
 use crate::scenario::Scenario;
-use crate::session::{self, error_chain, RunRequest, SessionError};
+use crate::session::{self, error_chain, RecordOptions, RunRequest, SessionError};
 
 /// Errors of running a study.
 #[derive(Debug, thiserror::Error)]
@@ -108,6 +109,8 @@ pub struct RunOptions {
     pub resume: bool,
     /// Only this part of the study.
     pub shard: Option<Shard>,
+    /// Also write each point's Rerun recording, `out/recordings/point-<index>.rrd`.
+    pub record: bool,
 }
 
 /// What a study run did.
@@ -161,8 +164,9 @@ impl Study {
 
     /// Runs the points of one cell (one record and one set of axis values, several
     /// controllers): the scenario is built once and every controller runs on it, supervised.
-    /// A cell that cannot be built, or a run that fails, is a row too.
-    pub fn run_cell(&self, cell: &[&Point], emit: &mut dyn FnMut(Row)) {
+    /// A cell that cannot be built, or a run that fails, is a row too. With `recordings`,
+    /// each run is recorded to `recordings/point-<index>.rrd`.
+    pub fn run_cell(&self, cell: &[&Point], recordings: Option<&Path>, emit: &mut dyn FnMut(Row)) {
         let Some(first) = cell.first() else {
             return;
         };
@@ -186,10 +190,32 @@ impl Study {
                 Err(e) => Err(e.clone()),
                 Ok(scenario) => {
                     let request = RunRequest::new(scenario).controller(point.controller);
+                    let report = match recordings {
+                        None => session::run(scenario, &request, &mut NoObserver, &stop),
+                        Some(dir) => {
+                            let options = RecordOptions {
+                                sinks: SinkOptions {
+                                    file: Some(dir.join(format!("point-{}.rrd", point.index))),
+                                    ..SinkOptions::default()
+                                },
+                                ..RecordOptions::default()
+                            };
+                            let mut quiet = |_: &ServeOptions| {};
+                            session::record(
+                                scenario,
+                                &request,
+                                &options,
+                                &mut NoObserver,
+                                &mut quiet,
+                                &stop,
+                            )
+                            .and_then(|r| r.report)
+                        }
+                    };
                     Ok((
                         scenario.ground_motion.as_ref().map(|g| g.scale_factor),
                         scenario.plan.period_s(),
-                        session::run(scenario, &request, &mut NoObserver, &stop),
+                        report,
                     ))
                 }
             };
@@ -209,6 +235,11 @@ impl Study {
             move |source| StudyError::Io { what, path, source }
         };
         std::fs::create_dir_all(&options.out).map_err(io("creating", &options.out))?;
+        let recordings = options.out.join("recordings");
+        if options.record {
+            std::fs::create_dir_all(&recordings).map_err(io("creating", &recordings))?;
+        }
+        let recordings = options.record.then_some(recordings.as_path());
         let csv = options.out.join("runs.csv");
         let header = header(&self.axes);
         let done = if options.resume && csv.exists() {
@@ -257,7 +288,7 @@ impl Study {
                     let Some(cell) = cells.get(i) else {
                         break;
                     };
-                    self.run_cell(cell, &mut |row| {
+                    self.run_cell(cell, recordings, &mut |row| {
                         let _ = tx.send(row);
                     });
                 });

@@ -87,6 +87,9 @@ struct RunArgs {
     /// Run only part i of n (1-based): the points whose index is i-1 modulo n.
     #[arg(long, value_name = "i/n")]
     shard: Option<String>,
+    /// Also write each point's Rerun recording to DIR/recordings/point-<index>.rrd.
+    #[arg(long)]
+    record: bool,
 }
 
 /// `sp120 study ...`.
@@ -126,6 +129,7 @@ fn run_study(args: &RunArgs) -> anyhow::Result<()> {
             jobs,
             resume: args.resume,
             shard,
+            record: args.record,
         },
         &|row| {
             if let Some(b) = &bar {
