@@ -155,7 +155,7 @@ impl Scenario {
                     max_catch_up: c.max_catch_up,
                     switch_hysteresis: c.switch_hysteresis,
                     min_dwell_s: c.min_dwell_s,
-                    max_index_rate_step: c.max_index_rate_step,
+                    max_index_rate_change_per_s: c.max_index_rate_change_per_s,
                 },
                 self.force_limits_n(),
             )?),

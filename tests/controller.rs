@@ -232,9 +232,10 @@ impl sp120::run::RunObserver for Indices {
 fn the_index_rate_changes_by_at_most_its_step_and_the_jitter_goes_with_it() {
     // Saturated, so the ECAM's index jumps (the saturated sinusoid of the tests above).
     let base = format!("{MODEL}[servo]\nforce_limit_n = 600.0\n");
-    let run_with = |step: f64| {
+    let run_with = |per_s: f64, period_s: f64| {
         let s = scenario(&format!(
-            "{base}[controller]\nkind = \"switching\"\nmax_index_rate_step = {step}\n"
+            "{base}[run]\ncontrol_period_s = {period_s}\n\
+             [controller]\nkind = \"switching\"\nmax_index_rate_change_per_s = {per_s}\n"
         ));
         let mut obs = Indices(Vec::new());
         let out = common::run_bare(
@@ -253,9 +254,10 @@ fn the_index_rate_changes_by_at_most_its_step_and_the_jitter_goes_with_it() {
             .fold(0.0, f64::max);
         (worst_step, out.summary)
     };
-    let (free_step, free) = run_with(0.0);
-    let (bounded_step, bounded) = run_with(0.2);
-    // Without the bound the rate changes by more than the bound allows, so the bound acts.
+    let (free_step, free) = run_with(0.0, 0.01);
+    let (bounded_step, bounded) = run_with(20.0, 0.01);
+    // Without the bound the rate changes by more than the bound allows, so the bound acts:
+    // 20 /s is 0.2 per cycle at 100 Hz.
     assert!(free_step > 0.3, "the unbounded index jumps: {free_step}");
     assert!(bounded_step <= 0.2 + 1e-9, "{bounded_step}");
     assert!(
@@ -264,4 +266,19 @@ fn the_index_rate_changes_by_at_most_its_step_and_the_jitter_goes_with_it() {
         bounded.max_setpoint_acceleration_m_s2,
         free.max_setpoint_acceleration_m_s2
     );
+    // At 500 Hz the same bound is 0.04 per cycle, the same rate of change per second. The
+    // old per-cycle bound of 0.2 (100 /s at 500 Hz) let the index jumps take the setpoints to
+    // 116 m/s^2 there (the rate study's trips); 20 /s keeps them at a quarter of that.
+    let (fast_step, fast) = run_with(20.0, 0.002);
+    let (_, per_cycle) = run_with(100.0, 0.002);
+    assert!(fast_step <= 0.04 + 1e-9, "{fast_step}");
+    let (a_fast, a_old) = (
+        fast.max_setpoint_acceleration_m_s2,
+        per_cycle.max_setpoint_acceleration_m_s2,
+    );
+    eprintln!(
+        "max setpoint acceleration at 500 Hz: {a_fast:.2} m/s^2 with 20 /s, {a_old:.2} with 100 /s (0.2 per cycle); at 100 Hz {:.2}",
+        bounded.max_setpoint_acceleration_m_s2
+    );
+    assert!(a_fast < 0.5 * a_old, "{a_fast} vs {a_old}");
 }

@@ -43,9 +43,10 @@ pub struct EcamOptions {
     pub switch_hysteresis: f64,
     /// Minimum time between master switches (s).
     pub min_dwell_s: f64,
-    /// Largest change of the index rate (advance per period over T) from one cycle to the next;
-    /// 0 for none (the paper's rule).
-    pub max_index_rate_step: f64,
+    /// Largest rate of change of the index rate r (advance per period over T), 1/s: r may
+    /// change by this times T from one cycle to the next, so the setpoint acceleration it adds
+    /// (about v dr/dt) is the same at every control rate; 0 for none (the paper's rule).
+    pub max_index_rate_change_per_s: f64,
 }
 
 /// The paper's ECAM controller.
@@ -148,15 +149,24 @@ impl Controller for EcamController {
         // The solved index jumps where the master is slow or just switched; its slaves' setpoints
         // jump with it. A bound on how fast the index rate may change smooths them (the index
         // still never passes wall-clock time, so there the bound can give way).
-        let step = self.options.max_index_rate_step;
-        let t_hat = if step > 0.0 && outcome.is_some() {
+        let a = self.options.max_index_rate_change_per_s;
+        let t_hat = if a > 0.0 && outcome.is_some() {
+            let step = a * plan_t;
             let r = ((t_hat - t_lo) / plan_t).clamp(self.rate - step, self.rate + step);
+            // An index catching up (r > 1) must be back at r = 1 when it meets wall-clock time,
+            // or it stops there in one cycle, which at a high control rate is a large jump of
+            // r: brake at the same bound. With the lag L left after a step at r = 1, the excess
+            // e = r - 1 may be at most what closes L while braking: L - e T >= e^2 / (2 a).
+            let lag_s = (wall_next - t_lo - plan_t).max(0.0);
+            let excess = -a * plan_t + (a * a * plan_t * plan_t + 2.0 * a * lag_s).sqrt();
+            let r = r.min(1.0 + excess).max(r.min(1.0));
             (t_lo + r * plan_t).clamp(t_lo, t_hi.max(t_lo))
         } else {
             t_hat
         };
-        let rate = ((t_hat - t_lo) / plan_t).clamp(0.0, 2.0);
-        self.rate = rate;
+        // The bound acts on the rate the index really moved at; the feed-forward's is clamped.
+        self.rate = (t_hat - t_lo) / plan_t;
+        let rate = self.rate.clamp(0.0, 2.0);
         self.cams
             .commands(self.predictor.plan(), t_hat, rate, &loads, commands);
         self.time_index_s = t_hat;

@@ -153,8 +153,8 @@ pub struct ControllerSettings {
     pub catch_up_gain_per_s: f64,
     /// ... by at most this fraction of the planned velocity.
     pub max_catch_up: f64,
-    /// Largest change of the ECAM's index rate from one cycle to the next (0: no limit).
-    pub max_index_rate_step: f64,
+    /// Largest rate of change of the ECAM's index rate, 1/s (0: no limit).
+    pub max_index_rate_change_per_s: f64,
     /// The time-index solver's fallbacks.
     pub time_index: SolveOptions,
     /// The load-governed controller.
@@ -190,8 +190,8 @@ impl ControllerSettings {
         )?;
         positive("controller.max_catch_up", self.max_catch_up, true)?;
         positive(
-            "controller.max_index_rate_step",
-            self.max_index_rate_step,
+            "controller.max_index_rate_change_per_s",
+            self.max_index_rate_change_per_s,
             true,
         )?;
         self.time_index.validate().map_err(|e| InvalidSetting {
