@@ -198,6 +198,14 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         write_report(dir, &out, &table, &traces, &scenario)?;
         println!("report written to {}", dir.display());
     }
+    // A comparison with a run missing is incomplete: the tables say which and why, and the
+    // exit status says so too.
+    let total = kinds.len() * (1 + args.rates.as_deref().map_or(0, |r| r.split(',').count()));
+    anyhow::ensure!(
+        out.stopped.is_empty(),
+        "{} of {total} runs stopped early (listed above): the comparison is incomplete",
+        out.stopped.len()
+    );
     Ok(())
 }
 
@@ -291,25 +299,44 @@ fn table3(r: &CompareReport) -> String {
             );
         }
     }
-    if !r.rates.is_empty() {
+    if !r.rates.is_empty() || r.stopped.iter().any(|x| x.rate_hz.is_some()) {
         let _ = writeln!(
             s,
             "\n| rate (Hz) | controller | RMS roll | RMS pitch | RMS yaw | saturated |"
         );
         let _ = writeln!(s, "|---|---|---|---|---|---|");
-        for run in &r.rates {
-            let m = &run.summary;
-            let a = m.rms_attitude_error_rad;
-            let _ = writeln!(
-                s,
-                "| {} | {} | {:.4e} | {:.4e} | {:.4e} | {:.2} % |",
-                (1.0 / m.control_period_s).round(),
-                m.controller,
-                a.roll,
-                a.pitch,
-                a.yaw,
-                100.0 * m.saturated_fraction
-            );
+        // Every run of the study is a row, a stopped one with its reason, in rate order.
+        let mut rows: Vec<(f64, String)> = r
+            .rates
+            .iter()
+            .map(|run| {
+                let m = &run.summary;
+                let a = m.rms_attitude_error_rad;
+                let hz = 1.0 / m.control_period_s;
+                let row = format!(
+                    "| {} | {} | {:.4e} | {:.4e} | {:.4e} | {:.2} % |",
+                    hz.round(),
+                    m.controller,
+                    a.roll,
+                    a.pitch,
+                    a.yaw,
+                    100.0 * m.saturated_fraction
+                );
+                (hz, row)
+            })
+            .collect();
+        for x in &r.stopped {
+            if let Some(hz) = x.rate_hz {
+                let reason = x.reason.replace('|', "/").replace('\n', " ");
+                rows.push((
+                    hz,
+                    format!("| {hz} | {} | stopped: {reason} | | | |", x.controller),
+                ));
+            }
+        }
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (_, row) in rows {
+            let _ = writeln!(s, "{row}");
         }
     }
     if let Some(g) = &r.ground_motion {
