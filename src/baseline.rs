@@ -182,9 +182,10 @@ impl Baseline {
 
     /// `sources` with the baseline's scenario and run length: what reproduces its runs.
     pub fn sources(&self, sources: ConfigSources) -> Result<ConfigSources, ConfigError> {
-        let mut sources = sources.scenario_text(
+        let mut sources = sources.scenario_text_at(
             &format!("{} (from the baseline)", self.scenario_source),
             &self.scenario_toml,
+            &crate::scenario::scenario_base(&self.scenario_source),
         )?;
         if let Some(d) = self.duration_s {
             sources = sources.flag(

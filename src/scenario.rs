@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::backend::{BackendError, ServoBackend};
 use crate::cam::{select_method, CamError, MethodDecision};
-use crate::config::{Config, ConfigError};
+use crate::config::{Config, ConfigError, ConfigSources};
 use crate::controller::{
     Controller, ControllerError, ControllerKind, EcamController, EcamOptions, GovernedController,
     IndependentController, LoadPredictor,
@@ -23,6 +23,28 @@ use crate::signal::welch_psd;
 pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../assets/scenarios/chichi.toml");
 /// Its name in messages and reports.
 pub const DEFAULT_SCENARIO_NAME: &str = "assets/scenarios/chichi.toml (built in)";
+/// Where its relative paths point: its records are built in too
+/// ([`crate::motion::ground::builtin`]), so it runs from any working directory.
+pub const DEFAULT_SCENARIO_BASE: &str = "builtin:assets/scenarios";
+
+/// The built-in default scenario as the scenario layer of `sources`.
+pub fn default_scenario(sources: ConfigSources) -> Result<ConfigSources, ConfigError> {
+    sources.scenario_text_at(
+        DEFAULT_SCENARIO_NAME,
+        DEFAULT_SCENARIO_TOML,
+        DEFAULT_SCENARIO_BASE,
+    )
+}
+
+/// The directory a scenario named `source` resolves its paths against: the built-in one's
+/// location for the default, else the file's directory.
+pub fn scenario_base(source: &str) -> String {
+    if source == DEFAULT_SCENARIO_NAME {
+        DEFAULT_SCENARIO_BASE.to_string()
+    } else {
+        crate::config::paths::base_of(std::path::Path::new(source))
+    }
+}
 
 /// Errors of building a scenario.
 #[derive(Debug, thiserror::Error)]
@@ -68,6 +90,9 @@ pub struct Scenario {
     pub cam: MethodDecision,
     /// For a ground-motion scenario: filters, scale factors and peaks.
     pub ground_motion: Option<ProcessingReport>,
+    /// What the scenario changed from what was asked, for the user to read (a duration past
+    /// the end of the motion, capped).
+    pub notes: Vec<String>,
 }
 
 /// The cam decision in a serialisable form for summaries.
@@ -88,7 +113,15 @@ impl Scenario {
     pub fn build(config: Config, platform: Platform) -> Result<Self, ScenarioError> {
         let controller = config.controller.validate()?;
         let (source, ground_motion) = motion_source(&config, &platform)?;
+        let mut notes = Vec::new();
         let duration = if config.run.duration_s > 0.0 {
+            if config.run.duration_s > source.duration_s() + 1e-9 {
+                notes.push(format!(
+                    "run.duration_s = {} s is past the end of the motion: the run stops at its end, {:.3} s",
+                    config.run.duration_s,
+                    source.duration_s()
+                ));
+            }
             config.run.duration_s.min(source.duration_s())
         } else {
             source.duration_s()
@@ -107,6 +140,7 @@ impl Scenario {
             controller,
             cam,
             ground_motion,
+            notes,
         })
     }
 

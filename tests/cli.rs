@@ -313,3 +313,81 @@ fn run_summary_carries_the_resolved_configuration_with_the_flags_last() {
     assert_eq!(s["config"]["run"]["duration_s"], 1.0);
     assert_eq!(s["cycles"], 100);
 }
+
+#[test]
+fn the_default_and_a_scenario_file_run_from_any_directory_and_say_what_they_changed() {
+    // The built-in default's records are built in; a scenario file's paths resolve against
+    // the file. Run from a directory holding neither, with an earlier sp120.rrd there.
+    let dir = std::env::temp_dir().join(format!("sp120-elsewhere-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let chichi =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/chichi.toml");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_sp120"))
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let summary = |name: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(dir.join(name)).unwrap()).unwrap()
+    };
+    let builtin = run(&[
+        "run",
+        "--plant",
+        "model",
+        "--duration",
+        "2",
+        "--no-record",
+        "--summary",
+        "a.json",
+    ]);
+    assert!(
+        builtin.status.success(),
+        "{}",
+        String::from_utf8_lossy(&builtin.stderr)
+    );
+    let file = run(&[
+        "run",
+        "--scenario",
+        chichi.to_str().unwrap(),
+        "--plant",
+        "model",
+        "--duration",
+        "2",
+        "--no-record",
+        "--summary",
+        "b.json",
+    ]);
+    assert!(
+        file.status.success(),
+        "{}",
+        String::from_utf8_lossy(&file.stderr)
+    );
+    // The same records either way: the same numbers.
+    assert_eq!(
+        summary("a.json")["rms_attitude_error_rad"],
+        summary("b.json")["rms_attitude_error_rad"]
+    );
+    // A duration past the end of the motion is capped, and said so.
+    std::fs::write(dir.join("sp120.rrd"), b"an earlier run").unwrap();
+    let long = run(&[
+        "run",
+        "--plant",
+        "model",
+        "--duration",
+        "200",
+        "--summary",
+        "c.json",
+    ]);
+    let err = String::from_utf8_lossy(&long.stderr);
+    assert!(long.status.success(), "{err}");
+    assert!(
+        err.contains("200 s is past the end of the motion") && err.contains("89.990 s"),
+        "{err}"
+    );
+    assert!(err.contains("replacing sp120.rrd"), "{err}");
+    assert_eq!(summary("c.json")["cycles"], 8999);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -14,12 +14,18 @@ use sp120::controller::ControllerKind;
 use sp120::platform::Platform;
 use sp120::scenario::Scenario;
 
-const CHICHI: &str = include_str!("../assets/scenarios/chichi.toml");
+/// The built-in default scenario (the shipped chichi.toml, its records built in) with overlays.
+fn chichi_with(overlays: &[(&str, &str)]) -> Result<Config, sp120::config::ConfigError> {
+    let mut s = sp120::scenario::default_scenario(sp120::config::ConfigSources::new())?;
+    for (name, text) in overlays {
+        s = s.overlay_text(name, text)?;
+    }
+    s.resolve()
+}
 const CUT: &str = "[run]\nduration_s = 45.0\n[plant]\nkind = \"model\"\n";
 
 fn chichi() -> Scenario {
-    let config = Config::from_overlay_texts(&[("chichi.toml", CHICHI), ("the 45 s cut", CUT)])
-        .expect("config");
+    let config = chichi_with(&[("the 45 s cut", CUT)]).expect("config");
     let platform = Platform::shipped(&config.platform).expect("platform");
     Scenario::build(config, platform).expect("scenario")
 }
@@ -190,13 +196,10 @@ fn the_scaling_keeps_links_apart_and_says_which_margin_cannot_be_kept() {
         "closest links {worst} m"
     );
     // More clearance than the links have even at home: no scale can give it.
-    let config = Config::from_overlay_texts(&[
-        ("chichi.toml", CHICHI),
-        (
-            "tight",
-            "[motion.ground_motion]\nmin_link_clearance_m = 0.5\n",
-        ),
-    ])
+    let config = chichi_with(&[(
+        "tight",
+        "[motion.ground_motion]\nmin_link_clearance_m = 0.5\n",
+    )])
     .unwrap();
     let platform = Platform::shipped(&config.platform).unwrap();
     let e = Scenario::build(config, platform).unwrap_err().to_string();
@@ -207,8 +210,7 @@ fn the_scaling_keeps_links_apart_and_says_which_margin_cannot_be_kept() {
 #[test]
 fn a_scale_fraction_replays_that_share_of_the_largest_admissible_amplitude() {
     let full = chichi();
-    let config = Config::from_overlay_texts(&[
-        ("chichi.toml", CHICHI),
+    let config = chichi_with(&[
         ("the 45 s cut", CUT),
         ("60 %", "[motion.ground_motion]\nscale_fraction = 0.6\n"),
     ])
@@ -230,13 +232,10 @@ fn a_scale_fraction_replays_that_share_of_the_largest_admissible_amplitude() {
         assert!((b - a * 0.6).norm() < 1e-12, "sample {k}: {a:?} vs {b:?}");
     }
     for bad in ["0.0", "1.5", "nan"] {
-        let config = Config::from_overlay_texts(&[
-            ("chichi.toml", CHICHI),
-            (
-                "bad",
-                &format!("[motion.ground_motion]\nscale_fraction = {bad}\n"),
-            ),
-        ])
+        let config = chichi_with(&[(
+            "bad",
+            &format!("[motion.ground_motion]\nscale_fraction = {bad}\n"),
+        )])
         .unwrap();
         let platform = Platform::shipped(&config.platform).unwrap();
         let e = Scenario::build(config, platform).unwrap_err();

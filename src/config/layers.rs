@@ -40,10 +40,24 @@ impl ConfigSources {
         Ok(self)
     }
 
-    /// The scenario file at `path`.
+    /// The scenario as `(name, TOML text)` with its file paths relative to `base` (a
+    /// directory, or a built-in location such as `builtin:assets/scenarios`).
+    pub fn scenario_text_at(self, name: &str, text: &str, base: &str) -> Result<Self, ConfigError> {
+        let mut s = self.scenario_text(name, text)?;
+        if let Some(layer) = &mut s.scenario {
+            super::paths::rebase_table(&mut layer.table, base);
+        }
+        Ok(s)
+    }
+
+    /// The scenario file at `path`; the paths it names are relative to its directory.
     pub fn scenario_file(self, path: &Path) -> Result<Self, ConfigError> {
         let text = read(path)?;
-        self.scenario_text(&path.display().to_string(), &text)
+        self.scenario_text_at(
+            &path.display().to_string(),
+            &text,
+            &super::paths::base_of(path),
+        )
     }
 
     /// A `--config` overlay as `(name, TOML text)`, applied after the scenario and after the
@@ -57,9 +71,14 @@ impl ConfigSources {
     }
 
     /// A `--config` overlay file.
+    /// The paths it names are relative to its directory.
     pub fn overlay_file(self, path: &Path) -> Result<Self, ConfigError> {
         let text = read(path)?;
-        self.overlay_text(&path.display().to_string(), &text)
+        let mut s = self.overlay_text(&path.display().to_string(), &text)?;
+        if let Some(layer) = s.overlays.last_mut() {
+            super::paths::rebase_table(&mut layer.table, &super::paths::base_of(path));
+        }
+        Ok(s)
     }
 
     /// A `--set section.key=value` assignment. The value is read as a TOML value (`700.0`,

@@ -7,6 +7,7 @@
 //! rather than a silently ignored setting.
 
 mod layers;
+pub mod paths;
 
 use std::path::PathBuf;
 

@@ -18,6 +18,7 @@
 //! [`STANDARD_GRAVITY_M_S2`]), position m, velocity m/s.
 
 mod at2;
+pub mod builtin;
 mod csv;
 mod error;
 mod options;
@@ -117,8 +118,19 @@ impl GroundMotionRecord {
 }
 
 /// Reads a record, choosing the format by extension (`.csv` or `.at2`, any
-/// case).
+/// case); a path `builtin:NAME` reads a record built into the binary ([`builtin`]).
 pub fn read_record(path: &Path) -> Result<GroundMotionRecord, GroundMotionError> {
+    if let Some(name) = builtin::name(path) {
+        let text = builtin::text(name).ok_or_else(|| GroundMotionError::UnknownBuiltin {
+            file: path.display().to_string(),
+            known: builtin::RECORDS
+                .iter()
+                .map(|(n, _)| format!("{}{n}", builtin::PREFIX))
+                .collect::<Vec<_>>()
+                .join(", "),
+        })?;
+        return parse_csv(text, &path.display().to_string());
+    }
     let ext = path
         .extension()
         .and_then(|e| e.to_str())

@@ -6,7 +6,6 @@ use anyhow::Context;
 use clap::Args;
 use sp120::config::{Config, ConfigSources};
 use sp120::platform::Platform;
-use sp120::scenario::{DEFAULT_SCENARIO_NAME, DEFAULT_SCENARIO_TOML};
 
 /// Which model files and configuration layers to use.
 #[derive(Debug, Args, Clone, Default)]
@@ -60,9 +59,7 @@ impl LayerArgs {
         sources = match scenario {
             Scenario::None => sources,
             Scenario::File(path) => sources.scenario_file(path)?,
-            Scenario::Default => {
-                sources.scenario_text(DEFAULT_SCENARIO_NAME, DEFAULT_SCENARIO_TOML)?
-            }
+            Scenario::Default => sp120::scenario::default_scenario(sources)?,
         };
         for path in &self.config {
             sources = sources.overlay_file(path)?;

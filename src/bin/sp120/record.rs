@@ -76,7 +76,14 @@ impl RecordArgs {
                 );
                 Some(p.clone())
             }
-            None if !live => Some(PathBuf::from(DEFAULT_RRD)),
+            None if !live => {
+                if Path::new(DEFAULT_RRD).exists() {
+                    eprintln!(
+                        "note: replacing {DEFAULT_RRD} from an earlier run when this one ends (--out FILE keeps both)"
+                    );
+                }
+                Some(PathBuf::from(DEFAULT_RRD))
+            }
             None => None,
         };
         Ok(SinkOptions {

@@ -128,6 +128,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let config = sources(args)?.resolve()?;
     let platform = args.model.platform(&config)?;
     let scenario = Scenario::build(config, platform)?;
+    for note in &scenario.notes {
+        eprintln!("note: {note}");
+    }
     let sinks = args.record.sinks()?;
     let mut progress = Progress::new(scenario.plan.len() - 1, &scenario.controller.label());
     let request = RunRequest::new(&scenario).backend(backend_choice(args)?);

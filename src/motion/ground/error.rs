@@ -16,6 +16,14 @@ pub enum GroundMotionError {
         #[source]
         source: std::io::Error,
     },
+    /// A `builtin:` path names no built-in record.
+    #[error("{file}: there is no such built-in record (built in: {known})")]
+    UnknownBuiltin {
+        /// The path given.
+        file: String,
+        /// The built-in records.
+        known: String,
+    },
     /// The file extension names no supported format.
     #[error("{file}: unknown record format (expected a .csv or .at2 file)")]
     UnknownFormat {
