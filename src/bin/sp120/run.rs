@@ -19,7 +19,7 @@ pub struct RunArgs {
     /// assets/scenarios/chichi.toml, which reads its records from assets/ground_motions/).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
-    /// switching, fixed, fixed:i (i = 1..6) or independent (default: the scenario's).
+    /// switching, fixed, fixed:i (i = 1..6), independent or governed (default: the scenario's).
     #[arg(long)]
     pub controller: Option<String>,
     /// The plant: rapier or model (default: the scenario's).
