@@ -281,7 +281,7 @@ fn verify_of_the_papers_example_fails_with_status_2() {
         cfg.to_str().unwrap(),
     ]);
     assert!(out.status.success());
-    assert!(String::from_utf8_lossy(&out.stdout).contains("robust performance HOLDS"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("robust stability holds"));
     std::fs::remove_dir_all(&dir).ok();
 }
 

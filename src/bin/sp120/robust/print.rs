@@ -41,16 +41,16 @@ pub(super) fn print_tables(r: &TablesReport, table1_grid: &FrequencyGrid, plot_d
     println!(
         "One slider of Section 4.2 (Eq. 34a): K_c = {} N/V, K_n = {} V s/m, m in [{}, {}] kg \
          (m_bar = {}, Delta_m = {}), c in [{}, {}] kg/s (c_bar = {}, Delta_c = {})",
-        p.k_c_n_per_v,
-        p.k_n_v_s_per_m,
-        p.m_low_kg,
-        p.m_high_kg,
-        r.model.m_bar_kg,
-        r.model.delta_m_kg,
-        p.c_low_kg_per_s,
-        p.c_high_kg_per_s,
-        r.model.c_bar_kg_per_s,
-        r.model.delta_c_kg_per_s
+        sig(p.k_c_n_per_v),
+        sig(p.k_n_v_s_per_m),
+        sig(p.m_low_kg),
+        sig(p.m_high_kg),
+        sig(r.model.m_bar_kg),
+        sig(r.model.delta_m_kg),
+        sig(p.c_low_kg_per_s),
+        sig(p.c_high_kg_per_s),
+        sig(r.model.c_bar_kg_per_s),
+        sig(r.model.delta_c_kg_per_s)
     );
     if !r.model.paper_table1_applies {
         println!(
@@ -169,12 +169,12 @@ pub(super) fn print_verify(r: &VerifyReport, options: &AnalysisOptions) {
     println!("Robustness verification (Fig. 17) of {source}:");
     println!(
         "  1. plant: K_c = {} N/V, K_n = {} V s/m, m in [{}, {}] kg, c in [{}, {}] kg/s",
-        p.k_c_n_per_v,
-        p.k_n_v_s_per_m,
-        p.m_low_kg,
-        p.m_high_kg,
-        p.c_low_kg_per_s,
-        p.c_high_kg_per_s
+        sig(p.k_c_n_per_v),
+        sig(p.k_n_v_s_per_m),
+        sig(p.m_low_kg),
+        sig(p.m_high_kg),
+        sig(p.c_low_kg_per_s),
+        sig(p.c_high_kg_per_s)
     );
     for row in &r.verifications {
         let v = &row.verification;
@@ -192,9 +192,13 @@ pub(super) fn print_verify(r: &VerifyReport, options: &AnalysisOptions) {
                 .map(|m| format!(" (paper: {m})"))
                 .unwrap_or_default()
         );
+        let property = match options.structure {
+            sp120::robust::MuStructure::RobustStability => "robust stability",
+            sp120::robust::MuStructure::RobustPerformance => "robust performance",
+        };
         println!(
-            "  4. robust performance {} (sup mu {} 1; the intervals could be scaled by {:.4})",
-            if v.robust { "HOLDS" } else { "DOES NOT HOLD" },
+            "  4. {property} {} (sup mu {} 1; the intervals could be scaled by {:.4})",
+            if v.robust { "holds" } else { "does not hold" },
             if v.robust { "<" } else { ">=" },
             v.stability_margin
         );
@@ -216,5 +220,19 @@ pub(super) fn print_verify(r: &VerifyReport, options: &AnalysisOptions) {
             "  (two scalar blocks: the D-scaling bound is mu itself, so sup mu < 1 is necessary \
              and sufficient)"
         );
+    }
+}
+
+/// Six significant digits, trailing zeros dropped: 301.59289474462014 prints as 301.593.
+fn sig(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (5 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
     }
 }
