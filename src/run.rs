@@ -173,6 +173,34 @@ impl RunObserver for Observers<'_> {
     }
 }
 
+/// Paces a run by the wall clock: after cycle k it waits until kT has passed since the first
+/// cycle, so that a simulated plant runs in real time (to watch it live) instead of as fast as
+/// it can. A cycle that is already late is not waited for, and the lateness is not made up.
+#[derive(Debug, Default)]
+pub struct Pacer {
+    start: Option<(std::time::Instant, f64)>,
+}
+
+impl Pacer {
+    /// A pacer that starts its clock at the first cycle it sees.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+impl RunObserver for Pacer {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), crate::run::ObserverError> {
+        let (start, t0) = *self
+            .start
+            .get_or_insert_with(|| (std::time::Instant::now(), frame.t_s));
+        let due = std::time::Duration::from_secs_f64((frame.t_s - t0).max(0.0));
+        if let Some(wait) = due.checked_sub(start.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        Ok(())
+    }
+}
+
 /// Roll, pitch and yaw values (rad).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Rpy {

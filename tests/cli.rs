@@ -391,3 +391,65 @@ fn the_default_and_a_scenario_file_run_from_any_directory_and_say_what_they_chan
     assert_eq!(summary("c.json")["cycles"], 8999);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn serve_with_realtime_prints_the_summary_first_then_serves_until_ctrl_c() {
+    use std::io::{BufRead, BufReader};
+    // Free ports for the hosted gRPC server and web viewer.
+    let port = || {
+        std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port()
+    };
+    let (grpc, web) = (port().to_string(), port().to_string());
+    let started = std::time::Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args([
+            "run",
+            "--scenario",
+            "assets/scenarios/sinusoid.toml",
+            "--plant",
+            "model",
+            "--duration",
+            "1.5",
+            "--realtime",
+            "--serve",
+            "--grpc-port",
+            &grpc,
+            "--web-port",
+            &web,
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stdout = BufReader::new(child.stdout.take().unwrap());
+    let mut summary = false;
+    for line in stdout.lines() {
+        if line.unwrap().starts_with("RMS error (rad)") {
+            summary = true;
+            break;
+        }
+    }
+    // Paced by the wall clock: 1.5 s of plan cannot be done sooner.
+    let elapsed = started.elapsed().as_secs_f64();
+    assert!(
+        summary && elapsed >= 1.5,
+        "summary {summary} after {elapsed} s"
+    );
+    // Still serving: the process waits for Ctrl-C, and ends cleanly on it.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert!(child.try_wait().unwrap().is_none(), "exited before Ctrl-C");
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    // The server's addresses are printed once.
+    assert_eq!(err.matches("web viewer:").count(), 1, "{err}");
+}

@@ -105,13 +105,10 @@ pub fn print_serving(s: &ServeOptions) {
     }
 }
 
-/// Says what became of a recorded run's recording, keeps serving until Ctrl-C when a server
-/// is hosted, and returns the run's report (or its error, once the recording is complete).
-pub fn finish(
-    recorded: Recorded,
-    sinks: &SinkOptions,
-    stop: &std::sync::atomic::AtomicBool,
-) -> anyhow::Result<RunReport> {
+/// Says what became of a recorded run's recording and returns the run's report (or its
+/// error, once the recording is complete) with the hosted server's stream, if any, which
+/// keeps serving while it lives.
+pub fn finish(recorded: Recorded) -> anyhow::Result<(RunReport, Option<rerun::RecordingStream>)> {
     for w in &recorded.warnings {
         eprintln!("warning: {w}");
     }
@@ -124,15 +121,7 @@ pub fn finish(
         );
     }
     let report = recorded.report?;
-    if let Some(live) = recorded.live {
-        if let Some(s) = &sinks.serve {
-            print_serving(s);
-        }
-        eprintln!("run finished; still serving, press Ctrl-C to stop");
-        crate::signal::wait_for_stop(stop);
-        drop(live);
-    }
-    Ok(report)
+    Ok((report, recorded.live))
 }
 
 /// Arguments of `sp120 view`.

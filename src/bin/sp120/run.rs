@@ -48,6 +48,10 @@ pub struct RunArgs {
     /// Also write the summary as JSON to this file.
     #[arg(long, value_name = "PATH.json")]
     pub summary: Option<PathBuf>,
+    /// Pace the loop by the wall clock (a 90 s scenario takes 90 s), to watch it live with
+    /// --serve, --connect or --spawn; real drives pace themselves.
+    #[arg(long)]
+    pub realtime: bool,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
@@ -133,6 +137,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
     let sinks = args.record.sinks()?;
     let mut progress = Progress::new(scenario.plan.len() - 1, &scenario.controller.label());
+    let mut pacer = sp120::run::Pacer::new();
+    let mut paced = if args.realtime {
+        sp120::run::Observers(vec![&mut progress, &mut pacer])
+    } else {
+        sp120::run::Observers(vec![&mut progress])
+    };
     let request = RunRequest::new(&scenario).backend(backend_choice(args)?);
     let report = if sinks.any() {
         let options = RecordOptions {
@@ -146,17 +156,20 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             &scenario,
             &request,
             &options,
-            &mut progress,
+            &mut paced,
             &mut crate::record::print_serving,
             stop,
         );
+        drop(paced);
         progress.finish();
-        crate::record::finish(recorded?, &options.sinks, stop)?
+        crate::record::finish(recorded?)?
     } else {
-        let report = session::run(&scenario, &request, &mut progress, stop);
+        let report = session::run(&scenario, &request, &mut paced, stop);
+        drop(paced);
         progress.finish();
-        report?
+        (report?, None)
     };
+    let (report, live) = report;
     print_summary(&report);
     if report.summary.stopped_early {
         eprintln!(
@@ -166,6 +179,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.summary {
         write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    if let Some(live) = live {
+        // The summary is out; the hosted server stays up for the viewers until Ctrl-C.
+        eprintln!("run finished; still serving (addresses above), press Ctrl-C to stop");
+        crate::signal::wait_for_stop(stop);
+        drop(live);
     }
     Ok(())
 }
