@@ -317,6 +317,21 @@ pub const COLOURS: [(u8, u8, u8); 10] = [
     (23, 190, 207),
 ];
 
+/// One colour per controller label, the same in every figure of every report: the palette's
+/// first three for switching, independent and governed, the rest for the fixed masters by
+/// their axis.
+pub fn controller_colour(label: &str) -> (u8, u8, u8) {
+    match label {
+        "switching" => COLOURS[1],
+        "independent" => COLOURS[0],
+        "governed" => COLOURS[2],
+        _ => {
+            let axis = label.bytes().last().map_or(0, |b| b.wrapping_sub(b'1')) as usize;
+            COLOURS[3 + axis % (COLOURS.len() - 3)]
+        }
+    }
+}
+
 /// Checks the data and returns the plot-space points per series.
 fn prepare(plot: &LinePlot) -> Result<Vec<Vec<(f64, f64)>>, PlotError> {
     if plot.series.is_empty() {
@@ -539,6 +554,26 @@ mod tests {
         assert!(write_png(&plot, &missing_dir).is_err());
         assert!(!path.exists());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn every_controller_has_its_own_colour() {
+        let labels = [
+            "switching",
+            "independent",
+            "governed",
+            "fixed:1",
+            "fixed:2",
+            "fixed:3",
+        ];
+        let mut colours: Vec<_> = labels
+            .iter()
+            .chain(&["fixed:4", "fixed:5", "fixed:6"])
+            .map(|l| controller_colour(l))
+            .collect();
+        colours.sort();
+        colours.dedup();
+        assert_eq!(colours.len(), 9);
     }
 
     #[test]

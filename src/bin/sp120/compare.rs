@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 use sp120::controller::ControllerKind;
-use sp120::report::plot::{write_png, LinePlot, Scale, Series, Style};
+use sp120::report::plot::{controller_colour, write_png, LinePlot, Scale, Series, Style};
 use sp120::report::trace::Trace;
 use sp120::run::Observers;
 use sp120::scenario::Scenario;
@@ -369,7 +369,10 @@ fn write_report(
             format!("{name} error (rad)"),
         );
         for (kind, trace) in traces {
-            plot = plot.series(Series::line(kind.label(), trace.attitude_series(c)));
+            plot = plot.series(
+                Series::line(kind.label(), trace.attitude_series(c))
+                    .with_color(controller_colour(&kind.label())),
+            );
         }
         write_png(&plot, &dir.join(format!("{name}_error.png")))?;
     }
@@ -426,11 +429,12 @@ fn write_report(
                     .filter(|x| x.summary.controller == label)
                     .map(|x| (1.0 / x.summary.control_period_s, rms(x)[c]))
                     .collect();
+                let color = Some(controller_colour(&label));
                 plot = plot.series(Series {
                     name: label,
                     points: pts,
                     style: Style::LineAndPoints,
-                    color: None,
+                    color,
                 });
             }
             write_png(&plot, &dir.join(format!("rate_{name}.png")))?;

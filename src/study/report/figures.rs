@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::RatioStat;
-use crate::report::plot::{write_png, LinePlot, Scale, Series};
+use crate::report::plot::{controller_colour, write_png, LinePlot, Scale, Series};
 use crate::study::StudyError;
 
 /// The figures: each controller's median ratio to the leave-one-out fixed master (the one a
@@ -43,21 +43,6 @@ pub(super) struct CellRuns {
     /// Per controller and record: its score and the best fixed master's (`None`: did not
     /// complete).
     pub scores: Vec<(String, Option<f64>, Option<f64>)>,
-}
-
-/// One colour per controller label, the same in every figure: the palette's first three for
-/// switching, independent and governed, the rest for the fixed masters by their axis.
-pub(super) fn controller_color(label: &str) -> (u8, u8, u8) {
-    use crate::report::plot::COLOURS;
-    match label {
-        "switching" => COLOURS[1],
-        "independent" => COLOURS[0],
-        "governed" => COLOURS[2],
-        _ => {
-            let axis = label.bytes().last().map_or(0, |b| b.wrapping_sub(b'1')) as usize;
-            COLOURS[3 + axis % (COLOURS.len() - 3)]
-        }
-    }
 }
 
 impl Figures {
@@ -151,7 +136,7 @@ impl Figures {
                 } else {
                     format!("{ctl} ({others})")
                 };
-                let color = controller_color(&ctl);
+                let color = controller_colour(&ctl);
                 let mid: Vec<(f64, f64)> = pts
                     .iter()
                     .filter(|(_, s)| finite(s.median))
@@ -214,7 +199,7 @@ impl Figures {
         .size(900, 800)
         .series(Series::line("equal", vec![(lo, lo), (hi, hi)]).with_color((0, 0, 0)));
         for (ctl, pts) in by {
-            plot = plot.series(Series::points(ctl, pts).with_color(controller_color(ctl)));
+            plot = plot.series(Series::points(ctl, pts).with_color(controller_colour(ctl)));
         }
         if !stopped.is_empty() {
             let pts = stopped
