@@ -362,15 +362,18 @@ fn write_report(
         &dir.join("summary.json"),
         serde_json::to_string_pretty(r)?.as_bytes(),
     )?;
+    // Nine controllers' errors over a 90 s record overlap into a smear; the envelope (the
+    // largest |error| in each window, about 200 windows a run) shows where each one is worst.
+    let window_s = (scenario.plan.end_s() / 200.0).max(scenario.plan.period_s());
     for (c, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
         let mut plot = LinePlot::new(
-            format!("{name} error, actual minus planned (Figs. 14-16)"),
+            format!("{name} error, actual minus planned (Figs. 14-16): largest |error| per {window_s:.2} s"),
             "time (s)",
-            format!("{name} error (rad)"),
+            format!("|{name} error| (rad)"),
         );
         for (kind, trace) in traces {
             plot = plot.series(
-                Series::line(kind.label(), trace.attitude_series(c))
+                Series::line(kind.label(), envelope(&trace.attitude_series(c), window_s))
                     .with_color(controller_colour(&kind.label())),
             );
         }
@@ -441,4 +444,37 @@ fn write_report(
         }
     }
     Ok(())
+}
+
+/// The largest |y| of `points` in each window of `window_s`, at the window's middle.
+fn envelope(points: &[(f64, f64)], window_s: f64) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut current: Option<(i64, f64)> = None;
+    for &(t, y) in points {
+        let w = (t / window_s).floor() as i64;
+        match &mut current {
+            Some((cw, peak)) if *cw == w => *peak = peak.max(y.abs()),
+            _ => {
+                if let Some((cw, peak)) = current {
+                    out.push(((cw as f64 + 0.5) * window_s, peak));
+                }
+                current = Some((w, y.abs()));
+            }
+        }
+    }
+    if let Some((cw, peak)) = current {
+        out.push(((cw as f64 + 0.5) * window_s, peak));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_envelope_keeps_each_windows_largest_magnitude() {
+        let pts: Vec<(f64, f64)> = (0..10)
+            .map(|i| (i as f64 * 0.1, if i == 3 { -5.0 } else { i as f64 }))
+            .collect();
+        assert_eq!(super::envelope(&pts, 0.5), vec![(0.25, 5.0), (0.75, 9.0)]);
+    }
 }
