@@ -453,3 +453,32 @@ fn serve_with_realtime_prints_the_summary_first_then_serves_until_ctrl_c() {
     // The server's addresses are printed once.
     assert_eq!(err.matches("web viewer:").count(), 1, "{err}");
 }
+
+#[test]
+fn a_viewer_that_is_not_there_fails_the_run_after_its_summary() {
+    let dir = std::env::temp_dir().join(format!("sp120-connect-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let summary = dir.join("s.json");
+    // Port 1 on loopback: nothing listens, so nothing reaches a viewer.
+    let out = sp120(&[
+        "run",
+        "--scenario",
+        "assets/scenarios/sinusoid.toml",
+        "--plant",
+        "model",
+        "--duration",
+        "1",
+        "--connect",
+        "rerun+http://127.0.0.1:1/proxy",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("did not reach the viewer"), "{err}");
+    // The run itself completed: its summary is printed and written.
+    assert!(String::from_utf8_lossy(&out.stdout).contains("RMS error (rad)"));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    assert_eq!(v["cycles"], 100);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -141,6 +141,9 @@ pub struct Finished {
     pub live: Option<RecordingStream>,
     /// Problems of the network sinks (the file is complete regardless).
     pub warnings: Vec<String>,
+    /// Why the network sinks (viewer, `--connect`, server) may not have received everything:
+    /// the flush to them failed. The user asked for them, so this is a failure to report.
+    pub undelivered: Option<String>,
 }
 
 impl Session {
@@ -233,13 +236,14 @@ impl Session {
     /// its name. Servers keep serving while [`Finished::live`] is held.
     pub fn finish(mut self) -> Result<Finished, RecordingError> {
         let rec = self.rec.take().expect("finish is called once");
-        let mut warnings = Vec::new();
+        let warnings = Vec::new();
+        let mut undelivered = None;
         if let Err(e) = rec.flush_with_timeout(FLUSH_TIMEOUT) {
             if !self.network {
                 let _ = self.discard(&rec);
                 return Err(RecordingError::Flush(e.to_string()));
             }
-            warnings.push(format!("flushing the recording: {e}"));
+            undelivered = Some(e.to_string());
         }
         let mut file = None;
         if let Some(f) = self.file.take() {
@@ -272,6 +276,7 @@ impl Session {
             file,
             live,
             warnings,
+            undelivered,
         })
     }
 

@@ -31,6 +31,8 @@ pub struct Recorded {
     pub switches: usize,
     /// Problems of the scene (URDF visuals skipped) and of the network sinks.
     pub warnings: Vec<String>,
+    /// Why the network sinks may not have received the whole recording, if they may not.
+    pub undelivered: Option<String>,
     /// The server, when one is hosted: the stream stays open while this lives.
     pub live: Option<rerun::RecordingStream>,
     /// The hosted server's addresses.
@@ -92,12 +94,14 @@ pub fn record(
     let serving = session.serving().cloned();
     let finished = session.finish()?;
     warnings.extend(finished.warnings);
+    let undelivered = finished.undelivered;
     Ok(Recorded {
         report,
         file: finished.file,
         cycles,
         switches,
         warnings,
+        undelivered,
         live: finished.live,
         serving,
     })

@@ -105,10 +105,13 @@ pub fn print_serving(s: &ServeOptions) {
     }
 }
 
+/// What a recorded run gave: its report, the hosted server's stream (serving while it lives)
+/// and why a network sink may not have received everything.
+pub type Finished = (RunReport, Option<rerun::RecordingStream>, Option<String>);
+
 /// Says what became of a recorded run's recording and returns the run's report (or its
-/// error, once the recording is complete) with the hosted server's stream, if any, which
-/// keeps serving while it lives.
-pub fn finish(recorded: Recorded) -> anyhow::Result<(RunReport, Option<rerun::RecordingStream>)> {
+/// error, once the recording is complete).
+pub fn finish(recorded: Recorded) -> anyhow::Result<Finished> {
     for w in &recorded.warnings {
         eprintln!("warning: {w}");
     }
@@ -121,7 +124,7 @@ pub fn finish(recorded: Recorded) -> anyhow::Result<(RunReport, Option<rerun::Re
         );
     }
     let report = recorded.report?;
-    Ok((report, recorded.live))
+    Ok((report, recorded.live, recorded.undelivered))
 }
 
 /// Arguments of `sp120 view`.

@@ -167,9 +167,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         let report = session::run(&scenario, &request, &mut paced, stop);
         drop(paced);
         progress.finish();
-        (report?, None)
+        (report?, None, None)
     };
-    let (report, live) = report;
+    let (report, live, undelivered) = report;
     print_summary(&report);
     if report.summary.stopped_early {
         eprintln!(
@@ -179,6 +179,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.summary {
         write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    if let Some(reason) = undelivered {
+        // The user asked for a viewer or a server and it did not get the run: a failure,
+        // reported after the summary (and the file, if any, which is complete).
+        anyhow::bail!("the recording did not reach the viewer or server: {reason}");
     }
     if let Some(live) = live {
         // The summary is out; the hosted server stays up for the viewers until Ctrl-C.
