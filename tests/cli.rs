@@ -442,11 +442,7 @@ fn serve_with_realtime_prints_the_summary_first_then_serves_until_ctrl_c() {
     // Still serving: the process waits for Ctrl-C, and ends cleanly on it.
     std::thread::sleep(std::time::Duration::from_millis(300));
     assert!(child.try_wait().unwrap().is_none(), "exited before Ctrl-C");
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
+    common::interrupt(child.id());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");

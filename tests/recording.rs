@@ -1,6 +1,8 @@
 //! Recordings: a short run written to an .rrd and decoded with rerun's own decoder; a run
 //! interrupted by SIGINT still leaves a complete, valid file.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
@@ -240,11 +242,7 @@ fn sigint_ends_the_run_and_leaves_a_valid_recording() {
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
     std::thread::sleep(std::time::Duration::from_millis(500));
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
+    common::interrupt(child.id());
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");

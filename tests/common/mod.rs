@@ -154,3 +154,12 @@ pub fn simulated_plant(
         )
     }
 }
+
+/// Sends SIGINT (what Ctrl-C sends) to the process `pid`.
+pub fn interrupt(pid: u32) {
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success(), "kill -INT {pid}");
+}
