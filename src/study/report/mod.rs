@@ -220,6 +220,16 @@ pub fn report(dir: &Path) -> Result<String, StudyError> {
          fixed master with the lowest median score on the cell's *other* records, the one a user \
          could pick in advance.\n",
     );
+    // Cells in the order of their axis values, numbers as numbers (600 before 1000).
+    let mut cells: Vec<(&str, Vec<&Run>)> = cells.into_iter().collect();
+    cells.sort_by(|(_, a), (_, b)| {
+        a[0].axes
+            .iter()
+            .zip(&b[0].axes)
+            .map(|((_, x), (_, y))| regime::by_value(x, y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
     for (c, (cell, runs)) in cells.iter().enumerate() {
         let mut by: BTreeMap<&str, BTreeMap<&str, Option<f64>>> = BTreeMap::new();
         for r in runs {

@@ -21,7 +21,7 @@ const COMPARATORS: [&str; 3] = ["best fixed (oracle)", "leave-one-out fixed", "i
 type Place = (String, String, Vec<(String, String)>);
 
 /// Axis values in order: numerically where both parse, else as text.
-fn by_value(a: &str, b: &str) -> Ordering {
+pub(super) fn by_value(a: &str, b: &str) -> Ordering {
     match (a.parse::<f64>(), b.parse::<f64>()) {
         (Ok(x), Ok(y)) => x.total_cmp(&y),
         _ => a.cmp(b),
