@@ -454,3 +454,25 @@ fn record_writes_one_readable_recording_per_point() {
         assert!(cycles > 100 && on_cycle == cycles, "{on_cycle} of {cycles}");
     }
 }
+
+#[test]
+fn the_committed_regime_report_regenerates_from_its_runs_csv_alone() {
+    // What the README quotes: the report of the shipped runs.csv, rewritten by this build.
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/studies/regime");
+    let dir = scratch("regime-again");
+    std::fs::copy(shipped.join("runs.csv"), dir.join("runs.csv")).unwrap();
+    let md = sp120::study::report(&dir).unwrap();
+    assert_eq!(
+        md,
+        std::fs::read_to_string(shipped.join("report.md")).unwrap()
+    );
+    for figure in [
+        "regime_switching.png",
+        "regime_governed.png",
+        "scatter_records.png",
+    ] {
+        assert!(md.contains(&format!("![{figure}]")), "{figure}");
+        assert!(dir.join(figure).is_file());
+    }
+    assert_eq!(md.matches("\n## ").count(), 30);
+}
