@@ -478,3 +478,42 @@ fn a_viewer_that_is_not_there_fails_the_run_after_its_summary() {
     assert_eq!(v["cycles"], 100);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn kin_prints_the_slider_velocities_of_its_twist_as_finite_differences_give_them() {
+    // At zero roll and pitch (R = Rz(yaw)) the yaw rate is omega_z, so the twist's pose
+    // derivative is known and the slider rates can be checked against the IK's differences.
+    let (vx, vy, vz, wz) = (0.1, -0.05, 0.02, 0.3);
+    let pose = |dt: f64| {
+        format!(
+            "{},{},{},0,0,{}",
+            0.02 + vx * dt,
+            -0.01 + vy * dt,
+            1.3 + vz * dt,
+            0.05 + wz * dt
+        )
+    };
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = sp120(args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let twist = format!("{vx},{vy},{vz},0,0,{wz}");
+    let at = json(&["kin", "--pose", &pose(0.0), "--vel", &twist, "--json"]);
+    let h = 1e-6;
+    let (ahead, behind) = (
+        json(&["kin", "--pose", &pose(h), "--json"]),
+        json(&["kin", "--pose", &pose(-h), "--json"]),
+    );
+    for i in 0..6 {
+        let fd = (ahead["sliders_m"][i].as_f64().unwrap()
+            - behind["sliders_m"][i].as_f64().unwrap())
+            / (2.0 * h);
+        let v = at["slider_velocities_m_s"][i].as_f64().unwrap();
+        assert!((v - fd).abs() < 1e-6, "slider {}: {v} vs {fd}", i + 1);
+    }
+}

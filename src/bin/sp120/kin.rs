@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use clap::Args;
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector6};
 use serde::Serialize;
 use sp120::kinematics::{forward, inverse, InverseJacobian, Pose, SliderVector};
 use sp120::loads::{cockpit_joint_loads, CockpitMotion};
@@ -48,6 +48,8 @@ pub struct FkArgs {
 struct KinReport {
     pose: [f64; 6],
     sliders_m: [f64; 6],
+    /// The slider rates of the --vel twist, J^-1 [v; w] (m/s).
+    slider_velocities_m_s: [f64; 6],
     jacobian_inv: [[f64; 6]; 6],
     condition_number: f64,
     loads_n: [f64; 6],
@@ -105,6 +107,7 @@ pub fn run_kin(args: &KinArgs) -> anyhow::Result<()> {
     let report = KinReport {
         pose: pose.to_array(),
         sliders_m: arr(&ik.sliders_m),
+        slider_velocities_m_s: arr(&j_inv.slider_rates(&Vector6::from(vel))),
         jacobian_inv,
         condition_number,
         loads_n: arr(&loads),
@@ -123,15 +126,16 @@ pub fn run_kin(args: &KinArgs) -> anyhow::Result<()> {
     );
     println!();
     println!(
-        "{:>6} {:>12} {:>12} | J^-1 row: {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "slider", "p (m)", "load (N)", "vx", "vy", "vz", "wx", "wy", "wz"
+        "{:>6} {:>12} {:>12} {:>12} | J^-1 row: {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "slider", "p (m)", "v (m/s)", "load (N)", "vx", "vy", "vz", "wx", "wy", "wz"
     );
     for i in 0..6 {
         let row = &report.jacobian_inv[i];
         println!(
-            "{:>6} {:>12.6} {:>12.2} | {:>19.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4}",
+            "{:>6} {:>12.6} {:>12.6} {:>12.2} | {:>19.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4}",
             i + 1,
             report.sliders_m[i],
+            report.slider_velocities_m_s[i],
             report.loads_n[i],
             row[0],
             row[1],
