@@ -425,14 +425,18 @@ fn serve_with_realtime_prints_the_summary_first_then_serves_until_ctrl_c() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    // Read stdout to its end on a thread (closing it early would break the child's pipe),
+    // saying when the summary's line arrives.
     let stdout = BufReader::new(child.stdout.take().unwrap());
-    let mut summary = false;
-    for line in stdout.lines() {
-        if line.unwrap().starts_with("RMS error (rad)") {
-            summary = true;
-            break;
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in stdout.lines().map_while(Result::ok) {
+            if line.starts_with("RMS error (rad)") {
+                let _ = tx.send(());
+            }
         }
-    }
+    });
+    let summary = rx.recv_timeout(std::time::Duration::from_secs(120)).is_ok();
     // Paced by the wall clock: 1.5 s of plan cannot be done sooner.
     let elapsed = started.elapsed().as_secs_f64();
     assert!(
@@ -441,9 +445,16 @@ fn serve_with_realtime_prints_the_summary_first_then_serves_until_ctrl_c() {
     );
     // Still serving: the process waits for Ctrl-C, and ends cleanly on it.
     std::thread::sleep(std::time::Duration::from_millis(300));
-    assert!(child.try_wait().unwrap().is_none(), "exited before Ctrl-C");
+    if let Some(status) = child.try_wait().unwrap() {
+        let out = child.wait_with_output().unwrap();
+        panic!(
+            "exited before Ctrl-C: {status}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
     common::interrupt(child.id());
     let out = child.wait_with_output().unwrap();
+    reader.join().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     // The server's addresses are printed once.
