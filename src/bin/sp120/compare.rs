@@ -125,12 +125,20 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     let kinds =
         ControllerKind::parse_list(&args.controllers, scenario.config.controller.fixed_master)?;
     let stop = AtomicBool::new(false);
+    // Each run's bar says which of the comparison's runs it is.
+    let rate_count = args.rates.as_deref().map_or(0, |r| r.split(',').count());
+    let total = kinds.len() * (1 + rate_count);
+    let mut started = 0;
+    let mut label = |what: String| {
+        started += 1;
+        format!("{what} [{started}/{total}]")
+    };
     let mut runs = Vec::new();
     let mut ran = Vec::new();
     let mut stopped = Vec::new();
     let mut traces = Vec::new();
     for &kind in &kinds {
-        let mut progress = Progress::new(scenario.plan.len() - 1, &kind.label());
+        let mut progress = Progress::new(scenario.plan.len() - 1, &label(kind.label()));
         let mut trace = Trace::new(1);
         let report = run_one(
             &scenario,
@@ -169,8 +177,10 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("--rates: `{r}` is not a number"))?;
             let s = build(args, Some(hz))?;
             for &kind in &kinds {
-                let mut progress =
-                    Progress::new(s.plan.len() - 1, &format!("{} {hz} Hz", kind.label()));
+                let mut progress = Progress::new(
+                    s.plan.len() - 1,
+                    &label(format!("{} {hz} Hz", kind.label())),
+                );
                 let report = run_one(&s, kind, &mut progress, &stop);
                 progress.finish();
                 match report {
@@ -200,7 +210,6 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     }
     // A comparison with a run missing is incomplete: the tables say which and why, and the
     // exit status says so too.
-    let total = kinds.len() * (1 + args.rates.as_deref().map_or(0, |r| r.split(',').count()));
     anyhow::ensure!(
         out.stopped.is_empty(),
         "{} of {total} runs stopped early (listed above): the comparison is incomplete",
