@@ -323,48 +323,35 @@ fn the_default_and_a_scenario_file_run_from_any_directory_and_say_what_they_chan
     std::fs::create_dir_all(&dir).unwrap();
     let chichi =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/chichi.toml");
-    let run = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_sp120"))
+    // Runs sp120 in `dir`; the run must succeed; returns its stderr.
+    let run = |args: &[&str]| -> String {
+        let out = Command::new(env!("CARGO_BIN_EXE_sp120"))
             .args(args)
             .current_dir(&dir)
             .output()
-            .unwrap()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{args:?}: {err}");
+        err
     };
     let summary = |name: &str| -> serde_json::Value {
         serde_json::from_slice(&std::fs::read(dir.join(name)).unwrap()).unwrap()
     };
-    let builtin = run(&[
-        "run",
+    let short = [
         "--plant",
         "model",
         "--duration",
         "2",
         "--no-record",
         "--summary",
-        "a.json",
-    ]);
-    assert!(
-        builtin.status.success(),
-        "{}",
-        String::from_utf8_lossy(&builtin.stderr)
-    );
-    let file = run(&[
-        "run",
-        "--scenario",
-        chichi.to_str().unwrap(),
-        "--plant",
-        "model",
-        "--duration",
-        "2",
-        "--no-record",
-        "--summary",
-        "b.json",
-    ]);
-    assert!(
-        file.status.success(),
-        "{}",
-        String::from_utf8_lossy(&file.stderr)
-    );
+    ];
+    run(&[&["run"][..], &short, &["a.json"]].concat());
+    run(&[
+        &["run", "--scenario", chichi.to_str().unwrap()][..],
+        &short,
+        &["b.json"],
+    ]
+    .concat());
     // The same records either way: the same numbers.
     assert_eq!(
         summary("a.json")["rms_attitude_error_rad"],
@@ -372,7 +359,7 @@ fn the_default_and_a_scenario_file_run_from_any_directory_and_say_what_they_chan
     );
     // A duration past the end of the motion is capped, and said so.
     std::fs::write(dir.join("sp120.rrd"), b"an earlier run").unwrap();
-    let long = run(&[
+    let err = run(&[
         "run",
         "--plant",
         "model",
@@ -381,8 +368,6 @@ fn the_default_and_a_scenario_file_run_from_any_directory_and_say_what_they_chan
         "--summary",
         "c.json",
     ]);
-    let err = String::from_utf8_lossy(&long.stderr);
-    assert!(long.status.success(), "{err}");
     assert!(
         err.contains("200 s is past the end of the motion") && err.contains("89.990 s"),
         "{err}"
