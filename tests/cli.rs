@@ -513,3 +513,32 @@ fn kin_prints_the_slider_velocities_of_its_twist_as_finite_differences_give_them
         assert!((v - fd).abs() < 1e-6, "slider {}: {v} vs {fd}", i + 1);
     }
 }
+
+#[test]
+fn a_closed_stdout_ends_sp120_quietly_and_keeps_the_summary_file() {
+    let dir = std::env::temp_dir().join(format!("sp120-pipe-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let summary = dir.join("s.json");
+    // The reader closes the pipe at once (before sp120 writes); sp120 must not panic (exit 101).
+    for command in [
+        format!("{} kin --pose 0,0,1.3,0,0,0 --json | (exec 0<&-; sleep 1)", env!("CARGO_BIN_EXE_sp120")),
+        format!(
+            "{} run --scenario assets/scenarios/sinusoid.toml --plant model --duration 1 --no-record --summary {} | (exec 0<&-; sleep 3)",
+            env!("CARGO_BIN_EXE_sp120"),
+            summary.display()
+        ),
+    ] {
+        let out = Command::new("bash")
+            .args(["-c", &format!("{command} >/dev/null; echo ${{PIPESTATUS[0]}}")])
+            .output()
+            .unwrap();
+        let status = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        let err = String::from_utf8_lossy(&out.stderr);
+        // 141: 128 + SIGPIPE, what any Unix filter gives.
+        assert_eq!(status, "141", "`{command}`: {err}");
+        assert!(!err.contains("panicked"), "`{command}`: {err}");
+    }
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    assert_eq!(v["cycles"], 100);
+    let _ = std::fs::remove_dir_all(&dir);
+}

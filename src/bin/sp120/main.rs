@@ -49,6 +49,14 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
+    // A closed stdout (`sp120 kin --json | head -c 600`) ends the process quietly, as it does
+    // any Unix filter, instead of a panic in println!. Files are written before stdout is, so
+    // a --summary is not lost to it. SAFETY: restoring a signal's default disposition at the
+    // start of main, before any thread exists, has no preconditions.
+    #[cfg(target_os = "linux")]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     // No command is `run` with every default, parsed by clap so the defaults are clap's own.
     let command = match cli

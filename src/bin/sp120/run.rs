@@ -170,15 +170,15 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         (report?, None, None)
     };
     let (report, live, undelivered) = report;
+    if let Some(path) = &args.summary {
+        write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
     print_summary(&report);
     if report.summary.stopped_early {
         eprintln!(
             "stopped early on request after {} cycles",
             report.summary.cycles
         );
-    }
-    if let Some(path) = &args.summary {
-        write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
     }
     if let Some(reason) = undelivered {
         // The user asked for a viewer or a server and it did not get the run: a failure,
