@@ -519,11 +519,12 @@ fn a_closed_stdout_ends_sp120_quietly_and_keeps_the_summary_file() {
     let dir = std::env::temp_dir().join(format!("sp120-pipe-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let summary = dir.join("s.json");
-    // The reader closes the pipe at once (before sp120 writes); sp120 must not panic (exit 101).
+    // The reader closes the pipe at once and sp120 starts half a second later, so it writes to
+    // a closed pipe; it must not panic (exit 101).
     for command in [
-        format!("{} kin --pose 0,0,1.3,0,0,0 --json | (exec 0<&-; sleep 1)", env!("CARGO_BIN_EXE_sp120")),
+        format!("{{ sleep 0.5; {} kin --pose 0,0,1.3,0,0,0 --json; }} | (exec 0<&-; sleep 2)", env!("CARGO_BIN_EXE_sp120")),
         format!(
-            "{} run --scenario assets/scenarios/sinusoid.toml --plant model --duration 1 --no-record --summary {} | (exec 0<&-; sleep 3)",
+            "{{ sleep 0.5; {} run --scenario assets/scenarios/sinusoid.toml --plant model --duration 1 --no-record --summary {}; }} | (exec 0<&-; sleep 4)",
             env!("CARGO_BIN_EXE_sp120"),
             summary.display()
         ),
@@ -541,4 +542,19 @@ fn a_closed_stdout_ends_sp120_quietly_and_keeps_the_summary_file() {
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
     assert_eq!(v["cycles"], 100);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn kin_and_fk_refuse_the_mirrored_assembly() {
+    fails_with(&["kin", "--pose", "0,0,-0.7,0,0,0"], "mirrored assembly");
+    fails_with(
+        &[
+            "fk",
+            "--sliders",
+            "-0.52915,0.52915,-0.52915,0.52915,-0.52915,0.52915",
+            "--seed-pose",
+            "0,0,-0.7,0,0,0",
+        ],
+        "mirrored assembly",
+    );
 }

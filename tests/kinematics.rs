@@ -274,3 +274,68 @@ fn slider_accelerations_match_finite_differences_of_the_ik() {
         assert!(rel(&acc, &fd_acc) < 1e-5, "accels {acc} vs {fd_acc}");
     }
 }
+
+#[test]
+fn the_mirrored_assembly_is_refused_though_its_slider_positions_are_the_upright_ones() {
+    // The home pose reflected through the plane of the lower joints (the z = -0.7
+    // against 1.3): every link reaches the same slider positions, so only the assembly's side
+    // tells them apart.
+    let (_, p) = shipped();
+    let home = p.cockpit.home;
+    let upright = inverse(&p, &home).unwrap();
+    let plane_z: Vec<f64> = p
+        .sliders
+        .iter()
+        .map(|s| {
+            let g = &p.guideways[s.guideway];
+            (g.origin_base.coords + g.rotation_base * s.lower_joint_guideway).z
+        })
+        .collect();
+    assert!(
+        plane_z.iter().all(|z| (z - plane_z[0]).abs() < 1e-12),
+        "{plane_z:?}"
+    );
+    // The ball joints sit at arm_z below G at zero attitude; reflecting them reflects G about
+    // the plane shifted by arm_z.
+    let arm_z: Vec<f64> = p.upper_joints_cockpit.iter().map(|q| q.z).collect();
+    assert!(
+        arm_z.iter().all(|z| (z - arm_z[0]).abs() < 1e-12),
+        "{arm_z:?}"
+    );
+    assert_eq!(home.angles.rotation(), nalgebra::Matrix3::identity());
+    let mut mirrored = home;
+    mirrored.position_base.z = 2.0 * plane_z[0] - home.position_base.z - 2.0 * arm_z[0];
+    assert!(
+        (mirrored.position_base.z + 0.7).abs() < 1e-12,
+        "{mirrored:?}"
+    );
+    let unchecked = sp120::kinematics::inverse_unchecked(&p, &mirrored);
+    match unchecked {
+        Err(KinematicsError::Mirrored { slider, side_m }) => {
+            assert_eq!(slider, 1);
+            assert!(side_m < 0.0, "{side_m}");
+        }
+        other => panic!("the mirrored pose gave {other:?}"),
+    }
+    // Reflected by hand, the link equations give the upright sliders: the check is what
+    // separates the two.
+    for (i, s) in p.sliders.iter().enumerate() {
+        let g = &p.guideways[s.guideway];
+        let q = g.rotation_base.inverse()
+            * (mirrored.position_base
+                + mirrored.angles.rotation() * p.upper_joints_cockpit[s.upper_joint].coords
+                - g.origin_base.coords)
+            - s.lower_joint_guideway;
+        let l = s.link.length_m;
+        let reflected = q.y + s.branch * (l * l - q.x * q.x - q.z * q.z).sqrt();
+        assert!(
+            (reflected - upright.sliders_m[i]).abs() < 1e-12,
+            "slider {}",
+            i + 1
+        );
+    }
+    // Every random reachable pose near home is on the assembled side.
+    for pose in reachable_poses(&p, 200, 11) {
+        assert!(inverse(&p, &pose).is_ok());
+    }
+}

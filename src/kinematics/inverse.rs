@@ -40,6 +40,12 @@ pub fn inverse_unchecked(
         let q =
             g.rotation_base.inverse() * (q_base - g.origin_base.coords) - s.lower_joint_guideway;
         let l = s.link.length_m;
+        if !(q.z * s.assembly_side > 0.0) {
+            return Err(KinematicsError::Mirrored {
+                slider: i + 1,
+                side_m: q.z * s.assembly_side,
+            });
+        }
         let disc = l * l - q.x * q.x - q.z * q.z;
         if !(disc >= 0.0) {
             return Err(KinematicsError::Unreachable {

@@ -78,6 +78,19 @@ pub enum KinematicsError {
         /// The negative discriminant of Eq. 13 (m^2).
         discriminant_m2: f64,
     },
+    /// The pose is the platform's mirror image: a link's ball joint on the other side of its
+    /// guideway's plane than in the assembled platform (the same slider positions reach it, so
+    /// it cannot be told apart from them, and no real rig can pass through its base to get there).
+    #[error(
+        "pose unreachable: it is the mirrored assembly: the ball joint of link {slider} is {side_m:.4} m from its guideway's plane, on the side opposite to the assembled platform's"
+    )]
+    Mirrored {
+        /// The slider (1-based).
+        slider: usize,
+        /// The ball joint's signed distance from the guideway plane, positive on the assembled
+        /// side (m).
+        side_m: f64,
+    },
     /// A slider would pass a limit switch.
     #[error("slider {slider} at {position_m:.6} m is past its limit switches [{lower_m:.6}, {upper_m:.6}] m")]
     Stroke {

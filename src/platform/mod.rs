@@ -84,6 +84,9 @@ pub struct Slider {
     pub upper_joint: usize,
     /// Inverse-kinematics branch: +1 when the slider sits at larger y_k than the upper joint.
     pub branch: f64,
+    /// The assembly's side of the guideway: the sign of the upper joint's z_k relative to the
+    /// lower joint at home. A pose with the joint on the other side is the mirrored assembly.
+    pub assembly_side: f64,
     /// Mass moving with the slider along the rail: the slider plus the joint parts between it and
     /// the link (kg).
     pub moving_mass_kg: f64,

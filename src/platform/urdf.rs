@@ -273,6 +273,15 @@ fn build_slider(
     } else {
         -1.0
     };
+    // So does the side of the guideway's plane the upper joint is on (the assembly mode).
+    let rise = q_guideway.z - lower_joint_guideway.z;
+    if rise.abs() < ASSEMBLY_TOLERANCE_M {
+        return Err(ctx.err(
+            &cname,
+            "has its upper joint in its guideway's plane at home, so the assembly mode is undefined".to_string(),
+        ));
+    }
+    let assembly_side = rise.signum();
 
     let link = build_link(robot, &closure.parent_link, length_m, ctx)?;
     let moving_mass_kg = tree.chain_mass(robot, slider_link, &closure.parent_link);
@@ -287,6 +296,7 @@ fn build_slider(
         lower_joint_guideway,
         upper_joint,
         branch,
+        assembly_side,
         moving_mass_kg,
         link,
     })
