@@ -558,3 +558,37 @@ fn kin_and_fk_refuse_the_mirrored_assembly() {
         "mirrored assembly",
     );
 }
+
+#[test]
+fn sigterm_stops_a_run_cleanly_and_exits_143() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args([
+            "run",
+            "--scenario",
+            "assets/scenarios/sinusoid.toml",
+            "--plant",
+            "model",
+            "--set",
+            "motion.sinusoid.duration_s=600",
+            "--duration",
+            "600",
+            "--no-record",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Well after start-up (the handler is installed first), well before the 600 s plan ends.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let term = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(term.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    // Killed by the default action, code() would be None: 143 is the clean stop's own exit.
+    assert_eq!(out.status.code(), Some(143), "{err}");
+    assert!(err.contains("stopped early on request"), "{err}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("RMS error (rad)"));
+}

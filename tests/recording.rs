@@ -245,7 +245,9 @@ fn sigint_ends_the_run_and_leaves_a_valid_recording() {
     common::interrupt(child.id());
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    // A clean stop, and then the conventional status of a process ended by SIGINT (128 + 2).
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(!stderr.contains("error:"), "{stderr}");
     assert!(!tmp.exists(), "the temporary file was renamed");
     let s = recording::summarize(&file).unwrap();
     let n = s.entities[schema::COCKPIT].count(schema::TIMELINE_CYCLE);

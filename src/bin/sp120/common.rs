@@ -161,3 +161,9 @@ pub fn progress_bar(len: usize, label: &str, unit: &str) -> Option<indicatif::Pr
         bar
     })
 }
+
+/// A run that a signal stopped cleanly: the process exits with this status (128 + the
+/// signal) and prints no error.
+#[derive(Debug, thiserror::Error)]
+#[error("stopped by a signal (exit status {0})")]
+pub struct StoppedBySignal(pub u8);

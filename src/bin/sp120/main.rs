@@ -83,6 +83,12 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<common::StoppedBySignal>().is_some() => {
+            let code = e
+                .downcast_ref::<common::StoppedBySignal>()
+                .map_or(1, |s| s.0);
+            std::process::ExitCode::from(code)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE

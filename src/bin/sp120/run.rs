@@ -174,11 +174,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
     }
     print_summary(&report);
+    let stopped_by = report
+        .summary
+        .stopped_early
+        .then(crate::signal::exit_status)
+        .flatten();
     if report.summary.stopped_early {
         eprintln!(
             "stopped early on request after {} cycles",
             report.summary.cycles
         );
+    }
+    if let Some(code) = stopped_by {
+        return Err(crate::common::StoppedBySignal(code).into());
     }
     if let Some(reason) = undelivered {
         // The user asked for a viewer or a server and it did not get the run: a failure,

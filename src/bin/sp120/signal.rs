@@ -1,27 +1,69 @@
-//! Ctrl-C and SIGTERM: one process-wide stop flag that the closed loop checks once per cycle,
-//! so a signal ends a run normally (`stopped_early`) and its recording is flushed and closed.
+//! Ctrl-C, SIGTERM and SIGHUP: one process-wide stop flag that the closed loop checks once per
+//! cycle, so a signal ends a run normally (`stopped_early`) and its recording is flushed and
+//! closed; the signal is remembered, so that the process then exits with the conventional
+//! status (128 + the signal: 130 for SIGINT, 143 for SIGTERM).
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::sync::OnceLock;
 
 static STOP: AtomicBool = AtomicBool::new(false);
+/// The last stopping signal received, 0 for none.
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
 static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
 
-/// The stop flag, with the handler for SIGINT, SIGTERM (and SIGHUP) installed on first use.
+#[cfg(target_os = "linux")]
+extern "C" fn on_signal(signal: libc::c_int) {
+    // Only atomic stores: async-signal-safe.
+    SIGNAL.store(signal, Ordering::SeqCst);
+    STOP.store(true, Ordering::SeqCst);
+}
+
+#[cfg(target_os = "linux")]
+fn install() -> Result<(), String> {
+    for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+        // SAFETY: `on_signal` only stores to atomics, which is async-signal-safe; the
+        // sigaction struct is zeroed and then filled as the man page asks.
+        let ok = unsafe {
+            let mut action: libc::sigaction = std::mem::zeroed();
+            action.sa_sigaction = on_signal as *const () as libc::sighandler_t;
+            action.sa_flags = libc::SA_RESTART;
+            libc::sigemptyset(&mut action.sa_mask);
+            libc::sigaction(signal, &action, std::ptr::null_mut()) == 0
+        };
+        if !ok {
+            return Err(std::io::Error::last_os_error().to_string());
+        }
+    }
+    Ok(())
+}
+
+#[cfg(not(target_os = "linux"))]
+fn install() -> Result<(), String> {
+    ctrlc::set_handler(|| {
+        SIGNAL.store(2, Ordering::SeqCst);
+        STOP.store(true, Ordering::SeqCst);
+    })
+    .map_err(|e| e.to_string())
+}
+
+/// The stop flag, with the handlers for SIGINT, SIGTERM and SIGHUP installed on first use.
 pub fn stop_flag() -> anyhow::Result<&'static AtomicBool> {
-    let installed = INSTALLED.get_or_init(|| {
-        ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::SeqCst))
-            .map_err(|e| e.to_string())
-    });
-    match installed {
+    match INSTALLED.get_or_init(install) {
         Ok(()) => Ok(&STOP),
         Err(e) => anyhow::bail!("cannot install the Ctrl-C/SIGTERM handler: {e}"),
     }
 }
 
+/// The exit status a run stopped by a signal ends with (128 + the signal), if one stopped it.
+pub fn exit_status() -> Option<u8> {
+    match SIGNAL.load(Ordering::SeqCst) {
+        0 => None,
+        s => u8::try_from(128 + s).ok(),
+    }
+}
+
 /// Blocks until the next Ctrl-C or SIGTERM (the flag is cleared first).
 pub fn wait_for_stop(flag: &AtomicBool) {
-    use std::sync::atomic::Ordering;
     flag.store(false, Ordering::SeqCst);
     while !flag.load(Ordering::SeqCst) {
         std::thread::sleep(std::time::Duration::from_millis(100));
