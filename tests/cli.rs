@@ -561,7 +561,7 @@ fn kin_and_fk_refuse_the_mirrored_assembly() {
 
 #[test]
 fn sigterm_stops_a_run_cleanly_and_exits_143() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sp120"))
+    let child = Command::new(env!("CARGO_BIN_EXE_sp120"))
         .args([
             "run",
             "--scenario",
