@@ -592,3 +592,22 @@ fn sigterm_stops_a_run_cleanly_and_exits_143() {
     assert!(err.contains("stopped early on request"), "{err}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("RMS error (rad)"));
 }
+
+#[test]
+fn safety_settings_past_what_the_platform_allows_are_refused() {
+    fails_with(
+        &["config", "--set", "supervisor.velocity_fraction=2.0"],
+        "supervisor.velocity_fraction",
+    );
+    // 10 m at each end of 1.2 m links would switch the interference checks off.
+    fails_with(
+        &[
+            "kin",
+            "--pose",
+            "0,0,1.3,0,0,0",
+            "--set",
+            "platform.link_joint_margin_m=10",
+        ],
+        "platform.link_joint_margin_m",
+    );
+}

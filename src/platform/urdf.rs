@@ -56,6 +56,14 @@ pub enum UrdfError {
         /// What is wrong.
         message: String,
     },
+    /// A `[platform]` setting does not fit this platform.
+    #[error("URDF file {file}: {setting}")]
+    Setting {
+        /// The file.
+        file: String,
+        /// The setting and why.
+        setting: crate::settings::InvalidSetting,
+    },
 }
 
 struct Ctx<'a> {
@@ -145,6 +153,23 @@ pub(super) fn build(
 
     let cockpit = build_cockpit(&robot, &cockpit_name, &cockpit_pose, &ctx)?;
     let gap_pairs = gap_pairs(&sliders, guideways.len());
+    // A margin that covers a whole link turns the interference checks off without a word.
+    let shortest = sliders
+        .iter()
+        .map(|s| s.link.length_m)
+        .fold(f64::INFINITY, f64::min);
+    if 2.0 * settings.link_joint_margin_m >= shortest {
+        return Err(UrdfError::Setting {
+            file: file.to_string(),
+            setting: crate::settings::invalid(
+                "platform.link_joint_margin_m",
+                &format!(
+                    "{} m at each end leaves nothing of the shortest link ({shortest} m) to check for interference: must be below half of it",
+                    settings.link_joint_margin_m
+                ),
+            ),
+        });
+    }
     Ok(Platform {
         guideways,
         sliders,

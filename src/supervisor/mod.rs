@@ -77,6 +77,12 @@ impl SupervisorSettings {
             self.velocity_fraction,
             false,
         )?;
+        if self.velocity_fraction > 1.0 {
+            return Err(crate::settings::invalid(
+                "supervisor.velocity_fraction",
+                "must be at most 1: the supervisor may not allow more than each axis's URDF velocity rating",
+            ));
+        }
         positive(
             "supervisor.max_acceleration_m_s2",
             self.max_acceleration_m_s2,
