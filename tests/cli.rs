@@ -611,3 +611,27 @@ fn safety_settings_past_what_the_platform_allows_are_refused() {
         "platform.link_joint_margin_m",
     );
 }
+
+#[test]
+fn the_servers_need_two_fixed_ports() {
+    let sinusoid = [
+        "run",
+        "--scenario",
+        "assets/scenarios/sinusoid.toml",
+        "--plant",
+        "model",
+        "--serve",
+    ];
+    fails_with(
+        &[
+            &sinusoid[..],
+            &["--grpc-port", "9999", "--web-port", "9999"],
+        ]
+        .concat(),
+        "both 9999",
+    );
+    fails_with(
+        &[&sinusoid[..], &["--grpc-port", "0"]].concat(),
+        "fixed ports",
+    );
+}

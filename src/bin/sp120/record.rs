@@ -51,12 +51,29 @@ pub struct BindArgs {
 }
 
 impl BindArgs {
-    fn serve(&self) -> ServeOptions {
-        ServeOptions {
+    /// The servers' options, checked: two distinct fixed ports (the URL printed must be the
+    /// one served), and a warning when they are open to the network.
+    fn serve(&self) -> anyhow::Result<ServeOptions> {
+        anyhow::ensure!(
+            self.grpc_port != 0 && self.web_port != 0,
+            "--grpc-port and --web-port must be fixed ports (not 0), so that the printed URL is the one served"
+        );
+        anyhow::ensure!(
+            self.grpc_port != self.web_port,
+            "--grpc-port and --web-port are both {}: the two servers need a port each",
+            self.grpc_port
+        );
+        if !self.bind.is_loopback() {
+            eprintln!(
+                "warning: serving on {} with no authentication: anyone who can reach ports {} and {} can watch the run",
+                self.bind, self.grpc_port, self.web_port
+            );
+        }
+        Ok(ServeOptions {
             bind: self.bind,
             grpc_port: self.grpc_port,
             web_port: self.web_port,
-        }
+        })
     }
 }
 
@@ -90,7 +107,7 @@ impl RecordArgs {
             file,
             spawn: self.spawn,
             connect: self.connect.clone(),
-            serve: self.serve.then(|| self.bind.serve()),
+            serve: self.serve.then(|| self.bind.serve()).transpose()?,
         })
     }
 }
@@ -140,7 +157,7 @@ pub struct ViewArgs {
 /// `sp120 view`: serves a recording until Ctrl-C.
 pub fn run_view(args: &ViewArgs) -> anyhow::Result<()> {
     let stop = crate::signal::stop_flag()?;
-    let serve = args.bind.serve();
+    let serve = args.bind.serve()?;
     let (summary, sink) = recording::serve_file(Path::new(&args.file), &serve)?;
     eprintln!(
         "{}: {} messages, {} entities",
