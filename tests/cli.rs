@@ -635,3 +635,15 @@ fn the_servers_need_two_fixed_ports() {
         "fixed ports",
     );
 }
+
+#[test]
+fn a_value_of_the_wrong_type_names_its_key_and_layer() {
+    fails_with(
+        &["config", "--set", "run.control_period_s=\"fast\""],
+        "`run.control_period_s` is a string where a number is expected (set by --set run.control_period_s=\"fast\")",
+    );
+    fails_with(
+        &["run", "--batch-cycles", "0"],
+        "--batch-cycles must be at least 1",
+    );
+}

@@ -138,16 +138,81 @@ impl ConfigSources {
         for layer in self.ordered() {
             merge_checked(&mut table, layer.table.clone(), &layer.name, "")?;
         }
+        let shipped = parse_table(SHIPPED, DEFAULT_CONFIG_TOML)?;
+        let mismatch = type_mismatch(&shipped, &table, "");
         let config: Config =
             toml::Value::Table(table)
                 .try_into()
                 .map_err(|e: toml::de::Error| ConfigError::Schema {
                     sources: self.names().join(", "),
-                    message: e.message().to_string(),
+                    message: match &mismatch {
+                        // serde names the type, not the key: name the key and the layer.
+                        Some((key, found, expected)) => format!(
+                            "`{key}` is {found} where {expected} is expected (set by {}): {}",
+                            self.setter_of(key),
+                            e.message()
+                        ),
+                        None => e.message().to_string(),
+                    },
                 })?;
         config.validate()?;
         Ok(config)
     }
+}
+
+impl ConfigSources {
+    /// The last layer that sets the dotted `key`.
+    fn setter_of(&self, key: &str) -> String {
+        self.ordered()
+            .filter(|l| lookup(&l.table, key).is_some())
+            .last()
+            .map_or_else(|| SHIPPED.to_string(), |l| l.name.clone())
+    }
+}
+
+fn lookup<'a>(table: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
+    let (head, rest) = match key.split_once('.') {
+        Some((h, r)) => (h, Some(r)),
+        None => (key, None),
+    };
+    match (table.get(head), rest) {
+        (Some(v), None) => Some(v),
+        (Some(toml::Value::Table(t)), Some(r)) => lookup(t, r),
+        _ => None,
+    }
+}
+
+/// The first key of `table` whose value is of another kind than the shipped default's
+/// (integers pass where floats are expected), with the two kinds.
+fn type_mismatch(
+    shipped: &toml::Table,
+    table: &toml::Table,
+    prefix: &str,
+) -> Option<(String, &'static str, &'static str)> {
+    let kind = |v: &toml::Value| match v {
+        toml::Value::String(_) => "a string",
+        toml::Value::Integer(_) | toml::Value::Float(_) => "a number",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Array(_) => "a list",
+        toml::Value::Table(_) => "a table",
+    };
+    for (key, value) in table {
+        let Some(default) = shipped.get(key) else {
+            continue;
+        };
+        let dotted = format!("{prefix}{key}");
+        match (default, value) {
+            (toml::Value::Table(d), toml::Value::Table(v)) => {
+                if let Some(m) = type_mismatch(d, v, &format!("{dotted}.")) {
+                    return Some(m);
+                }
+            }
+            (d, v) if kind(d) != kind(v) => return Some((dotted, kind(v), kind(d))),
+            _ => {}
+        }
+    }
+    None
 }
 
 fn read(path: &Path) -> Result<String, ConfigError> {

@@ -80,6 +80,10 @@ impl BindArgs {
 impl RecordArgs {
     /// The sinks asked for.
     pub fn sinks(&self) -> anyhow::Result<SinkOptions> {
+        anyhow::ensure!(
+            self.batch_cycles >= 1,
+            "--batch-cycles must be at least 1 (cycles per batch sent to the sinks)"
+        );
         if self.no_record {
             return Ok(SinkOptions::default());
         }
