@@ -32,6 +32,8 @@ impl PoseCsv {
 
     /// Parses CSV text; `path` names it in errors.
     pub fn parse(text: &str, path: &str) -> Result<Self, MotionError> {
+        // A UTF-8 byte-order mark (as spreadsheets write) is not part of the header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let err = |line: usize, message: String| MotionError::Line {
             path: path.into(),
             line,
@@ -188,6 +190,13 @@ mod tests {
         assert!((m.pose.position_base.x - 0.11).abs() < 1e-12);
         assert!((m.velocity_base.x - 0.2).abs() < 1e-12);
         assert!(m.accel_base.norm() < 1e-9);
+        assert!((src.duration_s() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_header() {
+        let text = format!("\u{feff}{HEADER}\n0,0,0,1.3,0,0,0\n1,0.1,0,1.3,0,0,0\n");
+        let src = PoseCsv::parse(&text, "bom.csv").unwrap();
         assert!((src.duration_s() - 1.0).abs() < 1e-12);
     }
 

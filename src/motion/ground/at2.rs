@@ -38,6 +38,7 @@ pub fn read_at2(path: &Path) -> Result<GroundMotionRecord, GroundMotionError> {
 /// Line 3 must describe an acceleration series; if it names units
 /// (`UNITS OF …`) they must be G. Exactly NPTS values must follow.
 pub fn parse_at2(text: &str, file: &str) -> Result<GroundMotionRecord, GroundMotionError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let all: Vec<&str> = text.lines().collect();
     let header_err = |line: usize, message: String| GroundMotionError::Header {
         file: file.to_owned(),
@@ -248,6 +249,9 @@ mod tests {
         assert_eq!(r.accel_g[6], -7.0);
         assert_eq!(r.sample_period_s, 0.005);
         assert_eq!(r.metadata[1], "CHICHI 09/20/99, TCU084, 271");
+        let bom = parse_at2(&format!("\u{feff}{GOOD}"), "r.AT2").unwrap();
+        assert_eq!(bom.metadata[0], "PEER NGA STRONG MOTION DATABASE RECORD");
+        assert_eq!(bom.accel_g, r.accel_g);
     }
 
     #[test]

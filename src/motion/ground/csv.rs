@@ -29,6 +29,8 @@ pub fn read_csv(path: &Path) -> Result<GroundMotionRecord, GroundMotionError> {
 /// `(t_last − t_first)/(n − 1)`, which averages out the rounding of the
 /// printed times.
 pub fn parse_csv(text: &str, file: &str) -> Result<GroundMotionRecord, GroundMotionError> {
+    // Spreadsheets save CSV with a UTF-8 byte-order mark; it is not part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut metadata = Vec::new();
     let mut header_seen = false;
     let mut times: Vec<(f64, usize)> = Vec::new();
@@ -176,6 +178,15 @@ mod tests {
         assert!((r.sample_period_s - 0.005).abs() < 1e-15);
         assert_eq!(r.start_time_s, 0.0);
         assert_eq!(r.source, "good.csv");
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_header() {
+        let with_bom = format!("\u{feff}{GOOD}");
+        assert_eq!(
+            parse_csv(&with_bom, "bom.csv").unwrap().accel_g,
+            parse_csv(GOOD, "bom.csv").unwrap().accel_g
+        );
     }
 
     fn err(text: &str) -> String {
