@@ -134,11 +134,11 @@ impl ConfigSources {
 
     /// Applies the layers to the shipped defaults and checks the result.
     pub fn resolve(&self) -> Result<Config, ConfigError> {
-        let mut table = parse_table(SHIPPED, DEFAULT_CONFIG_TOML)?;
+        let shipped = parse_table(SHIPPED, DEFAULT_CONFIG_TOML)?;
+        let mut table = shipped.clone();
         for layer in self.ordered() {
             merge_checked(&mut table, layer.table.clone(), &layer.name, "")?;
         }
-        let shipped = parse_table(SHIPPED, DEFAULT_CONFIG_TOML)?;
         let mismatch = type_mismatch(&shipped, &table, "");
         let config: Config =
             toml::Value::Table(table)

@@ -83,15 +83,13 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) if e.downcast_ref::<common::StoppedBySignal>().is_some() => {
-            let code = e
-                .downcast_ref::<common::StoppedBySignal>()
-                .map_or(1, |s| s.0);
-            std::process::ExitCode::from(code)
-        }
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
+        Err(e) => match e.downcast_ref::<common::StoppedBySignal>() {
+            // A clean stop on a signal: its conventional status, and no error line.
+            Some(stopped) => std::process::ExitCode::from(stopped.0),
+            None => {
+                eprintln!("error: {e:#}");
+                std::process::ExitCode::FAILURE
+            }
+        },
     }
 }

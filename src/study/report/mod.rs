@@ -305,14 +305,18 @@ pub fn report(dir: &Path) -> Result<String, StudyError> {
             "\n## {cell}\n\n{} records; runs that did not complete:",
             records.len()
         );
-        let stopped: Vec<String> = controllers
+        // Per controller, the records on which it did not complete: listed here, and framed in
+        // the regime map.
+        let stopped_counts: BTreeMap<String, usize> = controllers
             .iter()
             .map(|ctl| {
-                (
-                    ctl,
-                    records.iter().filter(|r| score(r, ctl).is_none()).count(),
-                )
+                let n = records.iter().filter(|r| score(r, ctl).is_none()).count();
+                (ctl.to_string(), n)
             })
+            .collect();
+        let stopped: Vec<String> = controllers
+            .iter()
+            .map(|ctl| (ctl, stopped_counts[*ctl]))
             .filter(|(_, n)| *n > 0)
             .map(|(ctl, n)| format!("{ctl} {n}"))
             .collect();
@@ -367,13 +371,7 @@ pub fn report(dir: &Path) -> Result<String, StudyError> {
         figures.cell(CellRuns {
             axes: runs[0].axes.clone(),
             records: records.len(),
-            stopped: controllers
-                .iter()
-                .map(|ctl| {
-                    let n = records.iter().filter(|r| score(r, ctl).is_none()).count();
-                    (ctl.to_string(), n)
-                })
-                .collect(),
+            stopped: stopped_counts,
             scores: oracle.map_or_else(Vec::new, |oracle| {
                 controllers
                     .iter()
