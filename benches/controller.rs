@@ -14,11 +14,11 @@ fn bench(c: &mut Criterion) {
     let config = Config::shipped().expect("config");
     let platform = Platform::shipped(&config.platform).expect("platform");
     let s = Scenario::build(config, platform).expect("scenario");
-    let n = s.plan.len() - 1;
+    let n = s.plan.read().len() - 1;
     // Axis states exactly on the plan, as a well-tracking plant would report them.
     let states: Vec<AxisStates> = (0..n)
         .map(|k| {
-            let p = s.plan.sliders_at(k);
+            let p = s.plan.read().sliders_at(k);
             std::array::from_fn(|i| AxisState {
                 position_m: p[i],
                 ..Default::default()
@@ -35,7 +35,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("load prediction (baseline)", |b| {
         b.iter(|| {
             k = (k + 1) % n;
-            predictor.loads_at(black_box(k as f64 * s.plan.period_s()))
+            predictor.loads_at(black_box(k as f64 * s.plan.read().period_s()))
         })
     });
     // What the links' term of the default load model costs: the paper's J^T F alone.
@@ -48,7 +48,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("load prediction (cockpit model)", |b| {
         b.iter(|| {
             k = (k + 1) % n;
-            cockpit_only.loads_at(black_box(k as f64 * s.plan.period_s()))
+            cockpit_only.loads_at(black_box(k as f64 * s.plan.read().period_s()))
         })
     });
     for kind in [ControllerKind::Switching, ControllerKind::Independent] {

@@ -5,7 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sp120::config::Config;
-use sp120::cueing::{fgnetfdm, AircraftState, Gate, Washout};
+use sp120::cueing::{fgnetfdm, AircraftState, Gate, Protocol, Washout};
 use sp120::kinematics::{inverse, Pose};
 use sp120::platform::Platform;
 use std::hint::black_box;
@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
             washout.step(black_box(&state(t)))
         })
     });
-    let mut gate = Gate::new(Default::default());
+    let mut gate = Gate::new(cfg.live.gate());
     let mut washout = Washout::new(&cfg.cueing, 0.01).expect("washout");
     washout.start(&state(0.0));
     let mut t = 0.0;
@@ -44,7 +44,7 @@ fn bench(c: &mut Criterion) {
             // A packet identical to the last (it happens after long runs: the packet holds
             // no time) is dropped as a duplicate; the step then uses the state itself.
             let s = gate
-                .packet(black_box(&packet), t)
+                .packet(Protocol::FgNetFdm, black_box(&packet), t)
                 .unwrap_or_else(|| state(t));
             let cue = washout.step(&s);
             let pose: [f64; 6] = std::array::from_fn(|i| home[i] + cue.pose_offset[i]);

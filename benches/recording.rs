@@ -65,7 +65,7 @@ fn recorded(sc: &Scenario, file: &std::path::Path) -> u64 {
 
 fn bench(c: &mut Criterion) {
     let sc = scenario();
-    assert_eq!(sc.plan.len() - 1, 6000, "60 s at 100 Hz");
+    assert_eq!(sc.plan.read().len() - 1, 6000, "60 s at 100 Hz");
     let dir = std::env::temp_dir().join(format!("sp120-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
     let file = dir.join("bench.rrd");

@@ -59,6 +59,7 @@ pub mod config;
 pub mod controller;
 pub mod cueing;
 pub mod kinematics;
+pub mod live;
 pub mod loads;
 pub mod motion;
 pub mod plan;

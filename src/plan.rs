@@ -33,6 +33,7 @@ pub enum PlanError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     period_s: f64,
+    revision: u64,
     motions: Vec<CockpitMotion>,
     sliders_m: [Vec<f64>; AXES],
     rates_m_s: [Vec<f64>; AXES],
@@ -58,35 +59,87 @@ impl Plan {
             )));
         }
         let n = (duration_s / period_s + 1e-9).floor() as usize + 1;
-        let mut plan = Self {
-            period_s,
-            motions: Vec::with_capacity(n),
-            sliders_m: Default::default(),
-            rates_m_s: Default::default(),
-            accels_m_s2: Default::default(),
-        };
+        let mut plan = Self::empty(period_s, n);
         for k in 0..n {
-            let t_s = k as f64 * period_s;
-            let m = source.sample(t_s);
-            let ik = inverse(platform, &m.pose)
-                .and_then(|ik| check_links(platform, &ik).map(|()| ik))
-                .map_err(|source| PlanError::Pose { t_s, source })?;
-            let (rates, accels) = slider_rates_and_accels(
-                platform,
-                &ik,
-                &m.velocity_base,
-                &m.omega_base,
-                &m.accel_base,
-                &m.alpha_base,
-            );
-            for i in 0..AXES {
-                plan.sliders_m[i].push(ik.sliders_m[i]);
-                plan.rates_m_s[i].push(rates[i]);
-                plan.accels_m_s2[i].push(accels[i]);
-            }
-            plan.motions.push(m);
+            plan.push(platform, source.sample(k as f64 * period_s))?;
         }
         Ok(plan)
+    }
+
+    /// A plan of one sample, `first`, to be extended by [`Self::push`] as the motion arrives
+    /// (a live run).
+    pub fn starting_at(
+        platform: &Platform,
+        first: CockpitMotion,
+        period_s: f64,
+    ) -> Result<Self, PlanError> {
+        if !(period_s > 0.0 && period_s.is_finite()) {
+            return Err(PlanError::Invalid(format!(
+                "control period {period_s} s must be > 0"
+            )));
+        }
+        let mut plan = Self::empty(period_s, 1);
+        plan.push(platform, first)?;
+        Ok(plan)
+    }
+
+    fn empty(period_s: f64, capacity: usize) -> Self {
+        let column = || Vec::with_capacity(capacity);
+        Self {
+            period_s,
+            revision: 0,
+            motions: Vec::with_capacity(capacity),
+            sliders_m: std::array::from_fn(|_| column()),
+            rates_m_s: std::array::from_fn(|_| column()),
+            accels_m_s2: std::array::from_fn(|_| column()),
+        }
+    }
+
+    /// Appends `m` as the sample after the last, checked as [`Self::build`] checks every
+    /// sample; an infeasible pose leaves the plan as it was.
+    pub fn push(&mut self, platform: &Platform, m: CockpitMotion) -> Result<(), PlanError> {
+        let t_s = self.motions.len() as f64 * self.period_s;
+        let ik = inverse(platform, &m.pose)
+            .and_then(|ik| check_links(platform, &ik).map(|()| ik))
+            .map_err(|source| PlanError::Pose { t_s, source })?;
+        let (rates, accels) = slider_rates_and_accels(
+            platform,
+            &ik,
+            &m.velocity_base,
+            &m.omega_base,
+            &m.accel_base,
+            &m.alpha_base,
+        );
+        for i in 0..AXES {
+            self.sliders_m[i].push(ik.sliders_m[i]);
+            self.rates_m_s[i].push(rates[i]);
+            self.accels_m_s2[i].push(accels[i]);
+        }
+        self.motions.push(m);
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Drops the samples from `len` on (keeping at least one): a live run replaces its
+    /// extrapolated tail with what arrived.
+    pub fn truncate(&mut self, len: usize) {
+        let len = len.max(1);
+        if len >= self.motions.len() {
+            return;
+        }
+        self.motions.truncate(len);
+        for i in 0..AXES {
+            self.sliders_m[i].truncate(len);
+            self.rates_m_s[i].truncate(len);
+            self.accels_m_s2[i].truncate(len);
+        }
+        self.revision += 1;
+    }
+
+    /// Counts every change to the samples, so that what was fitted to them (the cam profiles)
+    /// knows when to fit again.
+    pub fn revision(&self) -> u64 {
+        self.revision
     }
 
     /// The control period (s).
@@ -172,5 +225,29 @@ impl Plan {
             accel_base: v(&a.accel_base, &b.accel_base),
             alpha_base: v(&a.alpha_base, &b.alpha_base),
         }
+    }
+}
+
+/// A plan shared by the loop that extends it and the controller that follows it: read by the
+/// controller every cycle, written only between cycles (a live run's feed), so a lock is never
+/// contended.
+#[derive(Debug, Clone)]
+pub struct SharedPlan(std::sync::Arc<std::sync::RwLock<Plan>>);
+
+impl SharedPlan {
+    /// Shares `plan`.
+    pub fn new(plan: Plan) -> Self {
+        Self(std::sync::Arc::new(std::sync::RwLock::new(plan)))
+    }
+
+    /// The plan, to read. A writer that panicked cannot have left a sample half-pushed (the
+    /// columns are pushed after every check), so a poisoned lock is read as it is.
+    pub fn read(&self) -> std::sync::RwLockReadGuard<'_, Plan> {
+        self.0.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The plan, to extend.
+    pub fn write(&self) -> std::sync::RwLockWriteGuard<'_, Plan> {
+        self.0.write().unwrap_or_else(|e| e.into_inner())
     }
 }

@@ -18,7 +18,7 @@ use crate::cam::SolveOutcome;
 use crate::controller::{Controller, ControllerError, CycleReport, MasterSwitch};
 use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{forward, KinematicsError, Pose};
-use crate::plan::Plan;
+use crate::plan::SharedPlan;
 use crate::platform::{Platform, AXES};
 use crate::settings::{positive, InvalidSetting};
 use crate::supervisor::Supervised;
@@ -90,6 +90,14 @@ pub enum RunError {
     /// An observer (recording, progress) failed.
     #[error("cycle {cycle}: an observer of the run failed")]
     Observer {
+        /// The cycle.
+        cycle: usize,
+        /// Why.
+        source: ObserverError,
+    },
+    /// The plan's feed failed (a live source).
+    #[error("cycle {cycle}: feeding the plan")]
+    Feed {
         /// The cycle.
         cycle: usize,
         /// Why.
@@ -176,6 +184,38 @@ impl RunObserver for NoObserver {
     }
 }
 
+/// What the loop does next, as its plan's feed says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FeedStep {
+    /// Run this cycle.
+    Run,
+    /// The motion is over: stop and park as at the end of a plan.
+    End,
+    /// Stop early (a live source fell silent): the same controlled stop and park, and the
+    /// summary says `stopped_early`.
+    Stop,
+}
+
+/// Decides, before every cycle, whether it runs, and may extend the plan first: a fixed
+/// plan ([`WholePlan`]) or one that grows as a live source delivers ([`crate::live`]).
+pub trait PlanFeed {
+    /// Before cycle k (time kT), with nothing else holding the plan.
+    fn before_cycle(&mut self, k: usize, plan: &SharedPlan) -> Result<FeedStep, ObserverError>;
+}
+
+/// A plan known in full before the run: cycles 0 to its second-last sample.
+pub struct WholePlan;
+
+impl PlanFeed for WholePlan {
+    fn before_cycle(&mut self, k: usize, plan: &SharedPlan) -> Result<FeedStep, ObserverError> {
+        Ok(if k + 1 < plan.read().len() {
+            FeedStep::Run
+        } else {
+            FeedStep::End
+        })
+    }
+}
+
 /// Several observers seeing every cycle, in order.
 pub struct Observers<'a>(pub Vec<&'a mut dyn RunObserver>);
 
@@ -189,17 +229,47 @@ impl RunObserver for Observers<'_> {
 }
 
 /// Paces a run by the wall clock: after cycle k it waits until kT has passed since the first
-/// cycle, so that a simulated plant runs in real time (to watch it live) instead of as fast as
-/// it can. A cycle that is already late is not waited for, and the lateness is not made up.
+/// cycle, so that a simulated plant runs in real time (to watch it live, or to meet a live
+/// source) instead of as fast as it can. A cycle that is already late is not waited for, and
+/// the lateness is not made up; it is counted, and the wake-ups' lateness is kept for
+/// [`Pacer::timing`].
 #[derive(Debug, Default)]
 pub struct Pacer {
     start: Option<(std::time::Instant, f64)>,
+    period_s: f64,
+    cycles: u64,
+    missed: u64,
+    lateness_ns: Vec<f32>,
 }
+
+/// Most wake-up latenesses kept for the percentiles (a day at 100 Hz is 8.6 million).
+const MAX_LATENESS_SAMPLES: usize = 1 << 20;
 
 impl Pacer {
     /// A pacer that starts its clock at the first cycle it sees.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The loop's timing as a real-time backend reports its own: cycles, missed deadlines
+    /// (a cycle whose work ended more than a period after it was due), and the wake-ups'
+    /// lateness (median, 99th percentile, largest).
+    pub fn timing(&self) -> crate::backend::CycleTiming {
+        let mut j = self.lateness_ns.clone();
+        j.sort_by(f32::total_cmp);
+        let pick = |q: f64| {
+            j.get(((j.len() as f64 - 1.0) * q).round() as usize)
+                .map_or(0.0, |v| f64::from(*v))
+        };
+        crate::backend::CycleTiming {
+            cycles: self.cycles,
+            missed_deadlines: self.missed,
+            working_counter_errors: 0,
+            distributed_clocks: false,
+            jitter_median_ns: pick(0.5),
+            jitter_p99_ns: pick(0.99),
+            jitter_max_ns: j.last().map_or(0.0, |v| f64::from(*v)),
+        }
     }
 }
 
@@ -208,9 +278,21 @@ impl RunObserver for Pacer {
         let (start, t0) = *self
             .start
             .get_or_insert_with(|| (std::time::Instant::now(), frame.t_s));
-        let due = std::time::Duration::from_secs_f64((frame.t_s - t0).max(0.0));
-        if let Some(wait) = due.checked_sub(start.elapsed()) {
+        if frame.cycle > 0 && self.period_s == 0.0 {
+            self.period_s = frame.t_s / frame.cycle as f64;
+        }
+        self.cycles += 1;
+        let due = (frame.t_s - t0).max(0.0);
+        let done = start.elapsed().as_secs_f64();
+        if self.period_s > 0.0 && done > due + self.period_s {
+            self.missed += 1;
+        }
+        if let Some(wait) = std::time::Duration::from_secs_f64(due).checked_sub(start.elapsed()) {
             std::thread::sleep(wait);
+        }
+        if self.lateness_ns.len() < MAX_LATENESS_SAMPLES {
+            let late = (start.elapsed().as_secs_f64() - due).max(0.0);
+            self.lateness_ns.push((late * 1e9) as f32);
         }
         Ok(())
     }
@@ -327,13 +409,37 @@ impl Drive<'_> {
 pub fn run_closed_loop(
     platform: &Platform,
     kinematics: &KinematicsSettings,
-    plan: &Plan,
+    plan: &SharedPlan,
+    drive: Drive<'_>,
+    controller: &mut dyn Controller,
+    observer: &mut dyn RunObserver,
+    stop: &AtomicBool,
+) -> Result<RunOutput, RunError> {
+    run_fed_loop(
+        platform,
+        kinematics,
+        plan,
+        &mut WholePlan,
+        drive,
+        controller,
+        observer,
+        stop,
+    )
+}
+
+/// [`run_closed_loop`] with the cycles decided, and the plan extended, by `feed`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_fed_loop(
+    platform: &Platform,
+    kinematics: &KinematicsSettings,
+    plan: &SharedPlan,
+    feed: &mut dyn PlanFeed,
     mut drive: Drive<'_>,
     controller: &mut dyn Controller,
     observer: &mut dyn RunObserver,
     stop: &AtomicBool,
 ) -> Result<RunOutput, RunError> {
-    let period = plan.period_s();
+    let period = plan.read().period_s();
     let backend_s = drive.backend().period_s();
     if (backend_s - period).abs() > 1e-12 {
         return Err(RunError::Period {
@@ -341,7 +447,6 @@ pub fn run_closed_loop(
             plan_s: period,
         });
     }
-    let cycles = plan.len() - 1;
     let be = |cycle: usize| {
         move |source| RunError::Backend {
             cycle,
@@ -353,7 +458,7 @@ pub fn run_closed_loop(
     backend.configure().map_err(be(0))?;
     backend.enable().map_err(be(0))?;
     if let Drive::Supervised(s) = &mut drive {
-        let first = plan.sliders_at(0);
+        let first = plan.read().sliders_at(0);
         let start: AxisCommands = std::array::from_fn(|i| crate::axis::AxisCommand {
             position_m: first[i],
             ..Default::default()
@@ -366,13 +471,24 @@ pub fn run_closed_loop(
     let mut history = SetpointHistory::default();
     let mut switches = Vec::new();
     let mut commands: AxisCommands = Default::default();
-    let mut seed = plan.motion(0).pose;
-    let mut timings = Vec::with_capacity(cycles);
+    let mut seed = plan.read().motion(0).pose;
+    let mut timings = Vec::new();
     let mut stopped_early = false;
-    for k in 0..cycles {
+    for k in 0.. {
         if stop.load(Ordering::Relaxed) {
             stopped_early = true;
             break;
+        }
+        match feed
+            .before_cycle(k, plan)
+            .map_err(|source| RunError::Feed { cycle: k, source })?
+        {
+            FeedStep::Run => {}
+            FeedStep::End => break,
+            FeedStep::Stop => {
+                stopped_early = true;
+                break;
+            }
         }
         let t_s = k as f64 * period;
         let states = backend.read().map_err(be(k))?;
@@ -403,8 +519,11 @@ pub fn run_closed_loop(
             }
         };
         seed = actual;
-        let planned = plan.motion(k).pose;
-        let planned_sliders_m: [f64; AXES] = plan.sliders_at(k).into();
+        let (planned, planned_sliders_m, plan_end_s) = {
+            let plan = plan.read();
+            let sliders: [f64; AXES] = plan.sliders_at(k).into();
+            (plan.motion(k).pose, sliders, plan.end_s())
+        };
         let setpoints: [f64; AXES] = std::array::from_fn(|i| commands[i].position_m);
         let a = actual.angles.to_array();
         let p = planned.angles.to_array();
@@ -412,7 +531,7 @@ pub fn run_closed_loop(
             attitude_rad: std::array::from_fn(|c| a[c] - p[c]),
             translation_base_m: actual.position_base - planned.position_base,
             // The index is the setpoints' time; the wall clock for them is (k+1)T.
-            time_index_lag_s: (((k + 1) as f64 * period).min(plan.end_s()) - report.time_index_s)
+            time_index_lag_s: (((k + 1) as f64 * period).min(plan_end_s) - report.time_index_s)
                 .max(0.0),
             setpoint_acceleration_m_s2: history.acceleration(&setpoints, period),
         };
@@ -442,7 +561,7 @@ pub fn run_closed_loop(
         s.stop_and_park().map_err(be(acc.n))?;
     }
     let backend = drive.backend();
-    backend.disable().map_err(be(cycles))?;
+    backend.disable().map_err(be(acc.n))?;
     let mut summary = acc.finish(
         controller.name(),
         backend.name().to_string(),

@@ -16,7 +16,7 @@ use crate::motion::ground::ProcessingReport;
 use crate::motion::{
     Earthquake, FlightLog, FlightMotion, MotionError, MotionSource, PoseCsv, Sinusoid, SourceKind,
 };
-use crate::plan::{Plan, PlanError};
+use crate::plan::{Plan, PlanError, SharedPlan};
 use crate::plant::{ModelPlant, PlantKind, RapierPlant};
 use crate::platform::{Platform, AXES};
 use crate::signal::welch_psd;
@@ -91,7 +91,7 @@ pub struct Scenario {
     /// The platform.
     pub platform: Arc<Platform>,
     /// The plan.
-    pub plan: Arc<Plan>,
+    pub plan: SharedPlan,
     /// The controller named in the config.
     pub controller: ControllerKind,
     /// The cam method and the numbers that decided it.
@@ -148,11 +148,33 @@ impl Scenario {
         Ok(Self {
             config,
             platform: Arc::new(platform),
-            plan: Arc::new(plan),
+            plan: SharedPlan::new(plan),
             controller,
             cam,
             ground_motion,
             notes,
+        })
+    }
+
+    /// A scenario around a plan made elsewhere (a live run's, which grows as it runs):
+    /// `config`'s motion section is not read. The cam method of `auto` is decided on the plan
+    /// as it is, which for a live plan's few samples is the rule's choice for slow content
+    /// (polynomial): a washout's output lies well under Nyquist/10.
+    pub fn with_plan(
+        config: Config,
+        platform: Arc<Platform>,
+        plan: Plan,
+    ) -> Result<Self, ScenarioError> {
+        let controller = config.controller.validate()?;
+        let cam = choose_cam(&config, &plan)?;
+        Ok(Self {
+            config,
+            platform,
+            plan: SharedPlan::new(plan),
+            controller,
+            cam,
+            ground_motion: None,
+            notes: Vec::new(),
         })
     }
 
@@ -210,7 +232,7 @@ impl Scenario {
 
     /// The configured plant, at rest at the plan's first pose, carrying `[plant] payload_kg`.
     pub fn backend(&self) -> Result<Box<dyn ServoBackend>, ScenarioError> {
-        let start = self.plan.motion(0).pose;
+        let start = self.plan.read().motion(0).pose;
         let plant_platform = self.platform.with_payload(self.config.plant.payload_kg);
         match self.config.plant.kind {
             PlantKind::Model => Ok(Box::new(ModelPlant::new(

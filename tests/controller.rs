@@ -49,10 +49,10 @@ fn ecam_on_an_ideal_plant_reproduces_the_plan() {
     // so the ECAM's only error is the cam interpolation between planned points: none at them.
     let s = scenario(MODEL);
     for kind in [ControllerKind::Switching, ControllerKind::Fixed(2)] {
-        let start = s.plan.sliders_at(0);
+        let start = s.plan.read().sliders_at(0);
         let b = IdealBackend::new(
             &s.platform,
-            s.plan.period_s(),
+            s.plan.read().period_s(),
             std::array::from_fn(|i| start[i]),
         );
         let r = common::run_bare(&s, kind, Box::new(b), &mut NoObserver).summary;
@@ -69,13 +69,13 @@ fn ecam_on_an_ideal_plant_reproduces_the_plan() {
         assert!(rpy(&r).iter().all(|e| *e < 1e-9), "{kind:?}: {:?}", rpy(&r));
         // The setpoints are the plan's points (cycle k commands point k + 1), so their peak
         // acceleration is the plan's second difference: no command jitter.
-        let t = s.plan.period_s();
-        let expect = (2..s.plan.len() - 1)
+        let t = s.plan.read().period_s();
+        let expect = (2..s.plan.read().len() - 1)
             .flat_map(|k| {
                 let (a, b, c) = (
-                    s.plan.sliders_at(k + 1),
-                    s.plan.sliders_at(k),
-                    s.plan.sliders_at(k - 1),
+                    s.plan.read().sliders_at(k + 1),
+                    s.plan.read().sliders_at(k),
+                    s.plan.read().sliders_at(k - 1),
                 );
                 (0..6).map(move |i| ((a[i] - 2.0 * b[i] + c[i]) / (t * t)).abs())
             })
@@ -97,8 +97,10 @@ fn least_loaded_axis(s: &Scenario) -> usize {
         s.config.controller.load_model,
     );
     let mut sq = SliderVector::zeros();
-    for k in 0..s.plan.len() {
-        let l = predictor.loads_at(k as f64 * s.plan.period_s()).unwrap();
+    for k in 0..s.plan.read().len() {
+        let l = predictor
+            .loads_at(k as f64 * s.plan.read().period_s())
+            .unwrap();
         sq += l.component_mul(&l);
     }
     (0..AXES).min_by(|&a, &b| sq[a].total_cmp(&sq[b])).unwrap()
@@ -244,7 +246,7 @@ fn the_index_rate_changes_by_at_most_its_step_and_the_jitter_goes_with_it() {
             s.backend().unwrap(),
             &mut obs,
         );
-        let t = s.plan.period_s();
+        let t = s.plan.read().period_s();
         // The first cycle starts from rate 1 at index 0.
         let mut idx = vec![0.0];
         idx.extend(obs.0);

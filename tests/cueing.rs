@@ -186,7 +186,7 @@ fn flight(extra: &str) -> sp120::scenario::Scenario {
 fn the_shipped_flight_plans_inside_the_workspace_and_runs() {
     let s = flight("");
     // The plan builder checks every pose's strokes, gaps and link clearance: it was built.
-    assert_eq!(s.plan.len(), 6001);
+    assert_eq!(s.plan.read().len(), 6001);
     let r = sp120::session::run(
         &s,
         &sp120::session::RunRequest::new(&s),
@@ -222,5 +222,5 @@ fn a_washout_too_strong_for_the_workspace_is_scaled_back_smoothly_and_never_past
     let steps = m.workspace_scale.windows(2).map(|w| (w[1] - w[0]).abs());
     assert!(steps.fold(0.0, f64::max) < 0.05);
     // And the plan built on it passed every workspace check.
-    assert_eq!(s.plan.len(), 6001);
+    assert_eq!(s.plan.read().len(), 6001);
 }

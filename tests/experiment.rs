@@ -44,8 +44,8 @@ fn the_paper_picks_piecewise_linear_for_chichi_at_100_hz() {
         g.scale_factor
     );
     // Pure translation: the plan has no attitude at all.
-    for k in 0..s.plan.len() {
-        assert_eq!(s.plan.motion(k).pose.angles.to_array(), [0.0; 3]);
+    for k in 0..s.plan.read().len() {
+        assert_eq!(s.plan.read().motion(k).pose.angles.to_array(), [0.0; 3]);
     }
 }
 
@@ -202,8 +202,8 @@ fn the_scaling_keeps_links_apart_and_says_which_margin_cannot_be_kept() {
     // The default scale is set by the link clearance: every planned pose keeps 2 cm.
     let s = chichi();
     let mut worst = f64::INFINITY;
-    for k in 0..s.plan.len() {
-        let ik = sp120::kinematics::inverse(&s.platform, &s.plan.motion(k).pose).unwrap();
+    for k in 0..s.plan.read().len() {
+        let ik = sp120::kinematics::inverse(&s.platform, &s.plan.read().motion(k).pose).unwrap();
         worst =
             worst.min(sp120::kinematics::interference::link_clearance(&s.platform, &ik).distance_m);
     }
@@ -243,9 +243,9 @@ fn a_scale_fraction_replays_that_share_of_the_largest_admissible_amplitude() {
     assert!((p.scale_factor - 0.6 * f.admissible_scale).abs() < 1e-15);
     // Amplitude scaling: every planned displacement is 0.6 of the full one.
     let home = full.platform.cockpit.home.position_base;
-    for k in (0..full.plan.len()).step_by(97) {
-        let a = full.plan.motion(k).pose.position_base - home;
-        let b = part.plan.motion(k).pose.position_base - home;
+    for k in (0..full.plan.read().len()).step_by(97) {
+        let a = full.plan.read().motion(k).pose.position_base - home;
+        let b = part.plan.read().motion(k).pose.position_base - home;
         assert!((b - a * 0.6).norm() < 1e-12, "sample {k}: {a:?} vs {b:?}");
     }
     for bad in ["0.0", "1.5", "nan"] {

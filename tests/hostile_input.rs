@@ -229,20 +229,27 @@ fn the_drive_description_reader_never_panics() {
 }
 
 #[test]
-fn the_fgnetfdm_packet_reader_and_gate_never_panic() {
+fn the_packet_readers_and_gate_never_panic() {
     let level = sp120::cueing::AircraftState {
         t_s: 0.0,
         specific_force_frd_m_s2: [0.0, 0.0, -9.8],
         omega_frd_rad_s: [0.0; 3],
         attitude_rad: [0.0; 3],
     };
-    let packet = sp120::cueing::fgnetfdm::encode(&level);
-    let gate = std::cell::RefCell::new(sp120::cueing::Gate::new(Default::default()));
-    let t = std::cell::Cell::new(0.0);
-    campaign("FGNetFDM packet", &packet, |b| {
-        t.set(t.get() + 0.01);
-        let _ = gate.borrow_mut().packet(b, t.get());
-    });
+    for protocol in [
+        sp120::cueing::Protocol::FgNetFdm,
+        sp120::cueing::Protocol::XPlane,
+    ] {
+        let packet = protocol.encode(&level);
+        let gate = std::cell::RefCell::new(sp120::cueing::Gate::new(
+            sp120::config::Config::shipped().unwrap().live.gate(),
+        ));
+        let t = std::cell::Cell::new(0.0);
+        campaign(&format!("{} packet", protocol.scheme()), &packet, |b| {
+            t.set(t.get() + 0.01);
+            let _ = gate.borrow_mut().packet(protocol, b, t.get());
+        });
+    }
 }
 
 #[test]

@@ -241,8 +241,8 @@ fn dynamic_loads_match_the_prediction_within_5_percent_rms(name: &str) {
     // Skip the first 0.5 s: the servos take up the static load from the start at rest.
     for k in 50..obs.read.len() {
         // The force read at kT was applied over the last physics step before kT.
-        let t = k as f64 * s.plan.period_s() - 0.5 * s.config.plant.rapier.step_s;
-        let expect = predicted_loads(&s.platform, &s.plan.motion_at(t));
+        let t = k as f64 * s.plan.read().period_s() - 0.5 * s.config.plant.rapier.step_s;
+        let expect = predicted_loads(&s.platform, &s.plan.read().motion_at(t));
         sq_err += (obs.read[k] - expect).norm_squared();
         sq += expect.norm_squared();
     }
@@ -263,8 +263,8 @@ fn saturation_holds_the_limit_and_is_reported() {
          duration_s = 4.0\nramp_s = 0.5\n\
          components = [{ axis = \"z\", amplitude = 0.05, frequency_hz = 1.5, phase_rad = 0.0 }]\n";
     let unlimited = scenario(motion);
-    let peak = (0..unlimited.plan.len())
-        .map(|k| predicted_loads(&unlimited.platform, unlimited.plan.motion(k)).amax())
+    let peak = (0..unlimited.plan.read().len())
+        .map(|k| predicted_loads(&unlimited.platform, unlimited.plan.read().motion(k)).amax())
         .fold(0.0, f64::max);
     let limit = 0.9 * peak;
     let s = scenario(&format!("{motion}[servo]\nforce_limit_n = {limit}\n"));

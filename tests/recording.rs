@@ -78,7 +78,7 @@ fn a_short_run_decodes_with_every_entity_cycle_and_switch() {
     assert_eq!(cycles, 600, "6 s at 100 Hz");
     let expected_cycles: Vec<i64> = (0..cycles as i64).collect();
     // sim_time is a duration timeline in nanoseconds: kT exactly (to the nanosecond).
-    let period_ns = (sc.plan.period_s() * 1e9).round() as i64;
+    let period_ns = (sc.plan.read().period_s() * 1e9).round() as i64;
     for p in schema::per_cycle_paths(AXES) {
         let e = s.entities.get(&p).unwrap_or_else(|| panic!("{p} missing"));
         let on_cycle: Vec<i64> = e.times[schema::TIMELINE_CYCLE].iter().copied().collect();

@@ -459,8 +459,8 @@ fn the_stop_flag_brings_every_axis_to_rest_within_the_limits_then_parks_home() {
     let s = sp120::scenario::Scenario::build(cfg, p).unwrap();
     let log = Rc::new(RefCell::new(Vec::new()));
     let inner = Logged {
-        inner: IdealBackend::new(&s.platform, s.plan.period_s(), {
-            let x = s.plan.sliders_at(0);
+        inner: IdealBackend::new(&s.platform, s.plan.read().period_s(), {
+            let x = s.plan.read().sliders_at(0);
             std::array::from_fn(|i| x[i])
         }),
         log: log.clone(),
@@ -499,9 +499,10 @@ fn the_stop_flag_brings_every_axis_to_rest_within_the_limits_then_parks_home() {
         sent.len() as u64,
         controlled as u64 + r.stop_cycles + r.park_cycles
     );
-    let lim = sp120::supervisor::Limits::new(&s.platform, &s.config.supervisor, s.plan.period_s())
-        .unwrap();
-    let t = s.plan.period_s();
+    let lim =
+        sp120::supervisor::Limits::new(&s.platform, &s.config.supervisor, s.plan.read().period_s())
+            .unwrap();
+    let t = s.plan.read().period_s();
     for w in sent[controlled - 2..].windows(3) {
         for i in 0..AXES {
             let a = (w[2][i] - 2.0 * w[1][i] + w[0][i]) / (t * t);

@@ -89,6 +89,8 @@ pub struct Config {
     pub supervisor: crate::supervisor::SupervisorSettings,
     /// Motion cueing: the washout from aircraft motion to platform poses.
     pub cueing: crate::cueing::CueingSettings,
+    /// Live runs: look-ahead, gate, workspace limiter, pilot-cue thresholds.
+    pub live: crate::live::LiveSettings,
 }
 
 impl Config {
@@ -127,6 +129,7 @@ impl Config {
         self.robust.validate()?;
         self.supervisor.validate()?;
         self.cueing.validate()?;
+        self.live.validate()?;
         Ok(())
     }
 }

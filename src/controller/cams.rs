@@ -16,6 +16,8 @@ pub(crate) struct CamSet {
     points: usize,
     profiles: Vec<Profile>,
     window_start: Option<usize>,
+    /// The plan's revision the profiles were fitted to.
+    revision: u64,
 }
 
 impl CamSet {
@@ -35,15 +37,17 @@ impl CamSet {
             points: n,
             profiles,
             window_start: None,
+            revision: plan.revision(),
         })
     }
 
-    /// Refits the profiles to the window that starts at or before `time_index_s`.
+    /// Refits the profiles to the window that starts at or before `time_index_s`, or to the
+    /// same window when the plan's samples changed under it (a live plan's revised tail).
     pub fn follow(&mut self, plan: &Plan, time_index_s: f64) -> Result<(), ControllerError> {
         let t = plan.period_s();
         let last_start = plan.len().saturating_sub(self.points);
         let start = ((time_index_s / t + 1e-9).floor() as usize).min(last_start);
-        if self.window_start == Some(start) {
+        if self.window_start == Some(start) && self.revision == plan.revision() {
             return Ok(());
         }
         let cam = |source| ControllerError::Cam {
@@ -56,6 +60,7 @@ impl CamSet {
             profile.rebuild(self.method, &window).map_err(cam)?;
         }
         self.window_start = Some(start);
+        self.revision = plan.revision();
         Ok(())
     }
 

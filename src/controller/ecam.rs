@@ -78,7 +78,7 @@ impl EcamController {
                 options.min_dwell_s,
             )),
         };
-        let cams = CamSet::new(predictor.plan(), options.method, options.window_points)?;
+        let cams = CamSet::new(&predictor.plan(), options.method, options.window_points)?;
         Ok(Self {
             kind,
             predictor,
@@ -103,8 +103,10 @@ impl Controller for EcamController {
         states: &AxisStates,
         commands: &mut AxisCommands,
     ) -> Result<CycleReport, ControllerError> {
-        let plan_t = self.predictor.plan().period_s();
-        let plan_end = self.predictor.plan().end_s();
+        let (plan_t, plan_end) = {
+            let plan = self.predictor.plan();
+            (plan.period_s(), plan.end_s())
+        };
         let wall_next = (k + 1) as f64 * plan_t;
         let t_lo = self.time_index_s;
 
@@ -117,8 +119,9 @@ impl Controller for EcamController {
             Master::Switching(sel) => sel.update(k as f64 * plan_t, &norm, &loads),
         };
 
-        self.cams.follow(self.predictor.plan(), t_lo)?;
-        let window_end = self.cams.window_end_s(self.predictor.plan());
+        let plan = self.predictor.plan();
+        self.cams.follow(&plan, t_lo)?;
+        let window_end = self.cams.window_end_s(&plan);
         let t_hi = wall_next.min(window_end).min(plan_end);
 
         let (t_hat, outcome) = if t_hi > t_lo {
@@ -127,7 +130,7 @@ impl Controller for EcamController {
                     let ahead = (t_lo + plan_t).min(plan_end);
                     (self.cams.eval(master, ahead) - self.cams.eval(master, t_lo)) / plan_t
                 }
-                VelocityEstimate::PlannedInstant => self.predictor.plan().axis_at(master, t_lo).1,
+                VelocityEstimate::PlannedInstant => plan.axis_at(master, t_lo).1,
             };
             let lag = (k as f64 * plan_t - t_lo).max(0.0);
             let boost = (self.options.catch_up_gain_per_s * lag).min(self.options.max_catch_up);
@@ -167,8 +170,7 @@ impl Controller for EcamController {
         // The bound acts on the rate the index really moved at; the feed-forward's is clamped.
         self.rate = (t_hat - t_lo) / plan_t;
         let rate = self.rate.clamp(0.0, 2.0);
-        self.cams
-            .commands(self.predictor.plan(), t_hat, rate, &loads, commands);
+        self.cams.commands(&plan, t_hat, rate, &loads, commands);
         self.time_index_s = t_hat;
         Ok(CycleReport {
             time_index_s: t_hat,

@@ -112,7 +112,7 @@ impl GovernedController {
         window_points: usize,
         force_limits_n: [f64; AXES],
     ) -> Result<Self, ControllerError> {
-        let cams = CamSet::new(predictor.plan(), method, window_points)?;
+        let cams = CamSet::new(&predictor.plan(), method, window_points)?;
         Ok(Self {
             predictor,
             settings,
@@ -125,12 +125,14 @@ impl GovernedController {
 
     /// The rate the loads allow over the look-ahead from `t_s`.
     fn allowed_rate(&self, t_s: f64) -> Result<f64, ControllerError> {
-        let plan = self.predictor.plan();
-        let step = plan.period_s();
+        let (step, end_s) = {
+            let plan = self.predictor.plan();
+            (plan.period_s(), plan.end_s())
+        };
         let n = (self.settings.lookahead_s / step).ceil() as usize;
         let mut allowed = self.settings.max_rate;
         for j in 1..=n.max(1) {
-            let t = (t_s + j as f64 * step).min(plan.end_s());
+            let t = (t_s + j as f64 * step).min(end_s);
             let (g, d) = self.predictor.static_and_motion_loads_at(t)?;
             let r = max_rate_for_loads(&g, &d, &self.limits_n).unwrap_or(self.settings.min_rate);
             allowed = allowed.min(r);
@@ -150,8 +152,10 @@ impl Controller for GovernedController {
         _states: &AxisStates,
         commands: &mut AxisCommands,
     ) -> Result<CycleReport, ControllerError> {
-        let plan_t = self.predictor.plan().period_s();
-        let plan_end = self.predictor.plan().end_s();
+        let (plan_t, plan_end) = {
+            let plan = self.predictor.plan();
+            (plan.period_s(), plan.end_s())
+        };
         let t_lo = self.time_index_s;
         let wall_next = (k + 1) as f64 * plan_t;
         let lag = (k as f64 * plan_t - t_lo).max(0.0);
@@ -168,11 +172,11 @@ impl Controller for GovernedController {
         let t_hat = (t_lo + self.rate * plan_t).min(wall_next).min(plan_end);
         let rate = (t_hat - t_lo) / plan_t;
 
-        self.cams.follow(self.predictor.plan(), t_hat)?;
         let (g, d) = self.predictor.static_and_motion_loads_at(t_hat)?;
         let loads = g + d * (rate * rate);
-        self.cams
-            .commands(self.predictor.plan(), t_hat, rate, &loads, commands);
+        let plan = self.predictor.plan();
+        self.cams.follow(&plan, t_hat)?;
+        self.cams.commands(&plan, t_hat, rate, &loads, commands);
         self.time_index_s = t_hat;
         Ok(CycleReport {
             time_index_s: t_hat,

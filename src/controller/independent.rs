@@ -31,11 +31,14 @@ impl Controller for IndependentController {
         _states: &AxisStates,
         commands: &mut AxisCommands,
     ) -> Result<CycleReport, ControllerError> {
-        let plan = self.predictor.plan();
-        let t = ((k + 1) as f64 * plan.period_s()).min(plan.end_s());
+        let t = {
+            let plan = self.predictor.plan();
+            ((k + 1) as f64 * plan.period_s()).min(plan.end_s())
+        };
         let loads = self.predictor.loads_at(t)?;
+        let plan = self.predictor.plan();
         for i in 0..AXES {
-            let (p, v, _) = self.predictor.plan().axis_at(i, t);
+            let (p, v, _) = plan.axis_at(i, t);
             commands[i] = AxisCommand {
                 position_m: p,
                 velocity_m_s: v,

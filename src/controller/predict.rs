@@ -8,7 +8,7 @@ use crate::kinematics::{
     inverse_unchecked, InverseJacobian, InverseSolution, Jacobian, SliderVector,
 };
 use crate::loads::{cockpit_joint_loads, link_loads, slider_inertia_loads, CockpitMotion};
-use crate::plan::Plan;
+use crate::plan::{Plan, SharedPlan};
 use crate::platform::{Platform, AXES};
 
 /// Computes `tau = J^T F` for the cockpit plus each slider's own inertia (and, with
@@ -17,7 +17,7 @@ use crate::platform::{Platform, AXES};
 #[derive(Debug, Clone)]
 pub struct LoadPredictor {
     platform: Arc<Platform>,
-    plan: Arc<Plan>,
+    plan: SharedPlan,
     max_condition_number: f64,
     model: LoadModel,
 }
@@ -34,7 +34,7 @@ impl LoadPredictor {
     /// A predictor for `plan` on `platform`.
     pub fn new(
         platform: Arc<Platform>,
-        plan: Arc<Plan>,
+        plan: SharedPlan,
         kinematics: &KinematicsSettings,
         model: LoadModel,
     ) -> Self {
@@ -47,20 +47,21 @@ impl LoadPredictor {
     }
 
     /// The plan.
-    pub fn plan(&self) -> &Plan {
-        &self.plan
+    pub fn plan(&self) -> std::sync::RwLockReadGuard<'_, Plan> {
+        self.plan.read()
     }
 
     /// The planned motion at `t_s`, its inverse kinematics and Jacobian, and the planned slider
     /// accelerations.
     fn at(&self, t_s: f64) -> Result<Planned, ControllerError> {
         let err = |source| ControllerError::Kinematics { t_s, source };
-        let motion = self.plan.motion_at(t_s);
+        let plan = self.plan.read();
+        let motion = plan.motion_at(t_s);
         let ik = inverse_unchecked(&self.platform, &motion.pose).map_err(err)?;
         let jacobian = InverseJacobian::new(&self.platform, &ik)
             .and_then(|ji| ji.invert(self.max_condition_number))
             .map_err(err)?;
-        let accels = SliderVector::from_fn(|i, _| self.plan.axis_at(i, t_s).2);
+        let accels = SliderVector::from_fn(|i, _| plan.axis_at(i, t_s).2);
         Ok(Planned {
             motion,
             ik,

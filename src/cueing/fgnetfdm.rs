@@ -34,29 +34,7 @@ pub const LEN: usize = 408;
 /// Feet to metres.
 const FT: f64 = 0.3048;
 
-/// Why a packet was dropped.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PacketError {
-    /// Not 408 bytes.
-    #[error("FGNetFDM packet of {0} bytes, not {LEN}")]
-    Length(usize),
-    /// Another version of the layout.
-    #[error("FGNetFDM version {0}, not {VERSION}")]
-    Version(u32),
-    /// A field this reader uses is NaN or infinite.
-    #[error("FGNetFDM field {0} is not finite")]
-    NonFinite(&'static str),
-    /// A field this reader uses is beyond what an aircraft does.
-    #[error("FGNetFDM field {field} = {value} is not plausible (|x| <= {limit})")]
-    Implausible {
-        /// The field.
-        field: &'static str,
-        /// Its value, in the packet's unit.
-        value: f64,
-        /// The bound, in the packet's unit.
-        limit: f64,
-    },
-}
+pub use super::packet::PacketError;
 
 fn f32_at(b: &[u8], at: usize) -> f64 {
     f64::from(f32::from_be_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]))
@@ -66,7 +44,10 @@ fn f32_at(b: &[u8], at: usize) -> f64 {
 /// packet carries only whole seconds of Unix time, so the receiver's clock times it).
 pub fn parse(bytes: &[u8], t_s: f64) -> Result<AircraftState, PacketError> {
     if bytes.len() != LEN {
-        return Err(PacketError::Length(bytes.len()));
+        return Err(PacketError::Length {
+            len: bytes.len(),
+            expected: "408 (FGNetFDM v24)",
+        });
     }
     let version = u32::from_be_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
     if version != VERSION {
@@ -181,7 +162,10 @@ mod tests {
     #[test]
     fn bad_packets_say_why() {
         let good = encode(&state());
-        assert_eq!(parse(&good[..400], 0.0), Err(PacketError::Length(400)));
+        assert!(matches!(
+            parse(&good[..400], 0.0),
+            Err(PacketError::Length { len: 400, .. })
+        ));
         let mut v = good;
         v[0..4].copy_from_slice(&23u32.to_be_bytes());
         assert_eq!(parse(&v, 0.0), Err(PacketError::Version(23)));

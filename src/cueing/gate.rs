@@ -2,29 +2,18 @@
 //! late arrivals counted and dropped, a spike bounded in its rate of change, silence noticed.
 //! Nothing that fails here reaches the planner.
 
-use super::fgnetfdm::{self, PacketError};
+use super::packet::{PacketError, Protocol};
 use super::AircraftState;
 
-/// The gate's bounds.
+/// The gate's bounds (the `[live]` section's, see [`crate::live::LiveSettings`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GateSettings {
-    /// Most rate of change of the specific force passed on (m/s^3): 100 g/s, past any
-    /// aircraft's onset (a hard landing reaches tens of g/s), below a telemetry glitch's.
+    /// Most rate of change of the specific force passed on (m/s^3).
     pub max_specific_force_rate_m_s3: f64,
     /// Most rate of change of a body rate passed on (rad/s^2).
     pub max_omega_rate_rad_s2: f64,
-    /// No accepted state for this long is silence: the supervisor stops and parks (s).
+    /// No accepted state for this long is silence (s).
     pub stale_after_s: f64,
-}
-
-impl Default for GateSettings {
-    fn default() -> Self {
-        Self {
-            max_specific_force_rate_m_s3: 980.665,
-            max_omega_rate_rad_s2: 50.0,
-            stale_after_s: 0.5,
-        }
-    }
 }
 
 /// What the gate has seen.
@@ -32,7 +21,7 @@ impl Default for GateSettings {
 pub struct GateCounts {
     /// Passed on.
     pub accepted: u64,
-    /// Wrong length or version.
+    /// Wrong length, version or header, or a group missing.
     pub malformed: u64,
     /// A NaN or infinite field.
     pub non_finite: u64,
@@ -67,13 +56,13 @@ impl Gate {
         }
     }
 
-    /// An FGNetFDM packet received at `t_s`: the state to pass on, or `None`.
-    pub fn packet(&mut self, bytes: &[u8], t_s: f64) -> Option<AircraftState> {
+    /// A packet of `protocol` received at `t_s`: the state to pass on, or `None`.
+    pub fn packet(&mut self, protocol: Protocol, bytes: &[u8], t_s: f64) -> Option<AircraftState> {
         if self.last_packet.as_deref() == Some(bytes) {
             self.counts.duplicate += 1;
             return None;
         }
-        match fgnetfdm::parse(bytes, t_s) {
+        match protocol.parse(bytes, t_s) {
             Ok(s) => {
                 let out = self.state(s);
                 if out.is_some() {
@@ -81,7 +70,12 @@ impl Gate {
                 }
                 out
             }
-            Err(PacketError::Length(_) | PacketError::Version(_)) => {
+            Err(
+                PacketError::Length { .. }
+                | PacketError::Version(_)
+                | PacketError::Header(_)
+                | PacketError::Missing(_),
+            ) => {
                 self.counts.malformed += 1;
                 None
             }
@@ -143,7 +137,14 @@ impl Gate {
 
 #[cfg(test)]
 mod tests {
+    use super::super::fgnetfdm;
     use super::*;
+
+    const SETTINGS: GateSettings = GateSettings {
+        max_specific_force_rate_m_s3: 980.665,
+        max_omega_rate_rad_s2: 50.0,
+        stale_after_s: 0.5,
+    };
 
     fn level(t_s: f64) -> AircraftState {
         AircraftState {
@@ -156,22 +157,27 @@ mod tests {
 
     #[test]
     fn a_hostile_stream_is_counted_and_only_good_states_pass() {
-        let mut g = Gate::new(GateSettings::default());
+        let mut g = Gate::new(SETTINGS);
         let good = fgnetfdm::encode(&level(0.0));
-        assert!(g.packet(&good, 0.00).is_some());
-        assert!(g.packet(&good, 0.01).is_none(), "the same packet again");
-        assert!(g.packet(&good[..100], 0.02).is_none());
+        assert!(g.packet(Protocol::FgNetFdm, &good, 0.00).is_some());
         assert!(
-            g.packet(&[0xAB; 408], 0.03).is_none(),
+            g.packet(Protocol::FgNetFdm, &good, 0.01).is_none(),
+            "the same packet again"
+        );
+        assert!(g.packet(Protocol::FgNetFdm, &good[..100], 0.02).is_none());
+        assert!(
+            g.packet(Protocol::FgNetFdm, &[0xAB; 408], 0.03).is_none(),
             "random bytes: wrong version"
         );
         let mut nan = fgnetfdm::encode(&level(0.0));
         nan[36..40].copy_from_slice(&f32::NAN.to_be_bytes());
-        assert!(g.packet(&nan, 0.04).is_none());
+        assert!(g.packet(Protocol::FgNetFdm, &nan, 0.04).is_none());
         // An 8 g jump 50 ms after the last accepted state passes bounded at 100 g/s: 5 g.
         let mut jump = level(0.05);
         jump.specific_force_frd_m_s2[0] = 8.0 * super::super::G;
-        let out = g.packet(&fgnetfdm::encode(&jump), 0.05).unwrap();
+        let out = g
+            .packet(Protocol::FgNetFdm, &fgnetfdm::encode(&jump), 0.05)
+            .unwrap();
         assert!((out.specific_force_frd_m_s2[0] - 0.05 * 980.665).abs() < 1e-6);
         // Late: not after the last accepted.
         assert!(g.state(level(0.01)).is_none());

@@ -27,10 +27,13 @@
 pub mod fgnetfdm;
 mod filter;
 pub mod gate;
+pub mod packet;
 pub mod washout;
+pub mod xplane;
 
 pub use filter::{Analog, Cascade, Section};
 pub use gate::{Gate, GateCounts, GateSettings};
+pub use packet::{PacketError, Protocol};
 pub use washout::{soft_limit, Cue, Washout};
 
 use serde::Deserialize;

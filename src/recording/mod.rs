@@ -9,6 +9,7 @@
 //! - [`read`]: decoding an .rrd with rerun's own decoder.
 
 pub mod blueprint;
+pub mod cues;
 pub mod cycle;
 pub mod file;
 pub mod read;

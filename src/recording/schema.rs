@@ -103,6 +103,24 @@ pub const SATURATION_COMMAND: &str = "saturation/command";
 /// Largest loop-closure separation of the simulated plant (`Scalars`, 1, m; plants with truth).
 pub const TRUTH_CLOSURE_ERROR: &str = "truth/closure_error";
 
+/// A live run's specific force asked for and delivered at G, cockpit frame FLU (`Scalars`, 3
+/// each, m/s^2), logged when the run is over.
+pub const CUES_SPECIFIC_FORCE_DEMANDED: &str = "cues/specific_force/demanded";
+/// See [`CUES_SPECIFIC_FORCE_DEMANDED`].
+pub const CUES_SPECIFIC_FORCE_DELIVERED: &str = "cues/specific_force/delivered";
+/// A live run's rotation rate asked for and delivered, cockpit frame FLU (`Scalars`, 3 each,
+/// rad/s).
+pub const CUES_OMEGA_DEMANDED: &str = "cues/omega/demanded";
+/// See [`CUES_OMEGA_DEMANDED`].
+pub const CUES_OMEGA_DELIVERED: &str = "cues/omega/delivered";
+/// The aircraft's roll, pitch, yaw as received (`Scalars`, 3, rad).
+pub const CUES_AIRCRAFT_ATTITUDE: &str = "cues/aircraft_attitude";
+/// The washout's tilt-coordination roll and pitch (`Scalars`, 2, rad).
+pub const CUES_TILT: &str = "cues/washout_tilt";
+/// The cue pose as it arrived, before the look-ahead delay: x, y, z, roll, pitch, yaw
+/// (`Scalars`, 6, m and rad).
+pub const CUES_POSE_ARRIVED: &str = "cues/pose_arrived";
+
 /// Root of the event logs (`TextLog`).
 pub const EVENTS: &str = "events";
 /// One entry per master switch: time, from, to, the predicted loads (INFO).
@@ -165,6 +183,23 @@ pub const TABLE: &[SchemaEntry] = &[
     e(SATURATION_FORCE, "Scalars x6", "cycle", "0/1"),
     e(SATURATION_COMMAND, "Scalars x6", "cycle", "0/1"),
     e(TRUTH_CLOSURE_ERROR, "Scalars", "cycle (simulators)", "m"),
+    e(
+        CUES_SPECIFIC_FORCE_DEMANDED,
+        "Scalars x3",
+        "live runs",
+        "m/s^2",
+    ),
+    e(
+        CUES_SPECIFIC_FORCE_DELIVERED,
+        "Scalars x3",
+        "live runs",
+        "m/s^2",
+    ),
+    e(CUES_OMEGA_DEMANDED, "Scalars x3", "live runs", "rad/s"),
+    e(CUES_OMEGA_DELIVERED, "Scalars x3", "live runs", "rad/s"),
+    e(CUES_AIRCRAFT_ATTITUDE, "Scalars x3", "live runs", "rad"),
+    e(CUES_TILT, "Scalars x2", "live runs", "rad"),
+    e(CUES_POSE_ARRIVED, "Scalars x6", "live runs", "m, rad"),
     e(EVENTS_SWITCHES, "TextLog", "event", "-"),
     e(EVENTS_FALLBACKS, "TextLog", "event", "-"),
     e(EVENTS_FAULTS, "TextLog", "event", "-"),

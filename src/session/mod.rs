@@ -6,18 +6,22 @@
 //! is supervised unless the request says otherwise: a test that needs the bare loop asks for
 //! [`Supervision::Off`] by name.
 
+mod live;
 mod record;
 
 use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 
-pub use record::{record, RecordOptions, Recorded};
+pub use live::{live, LiveOptions, LiveOutcome, LiveReport};
+pub use record::{record, record_fed, RecordOptions, Recorded};
 
 use crate::backend::ServoBackend;
 use crate::config::Config;
 use crate::controller::{Controller, ControllerKind, MasterSwitch};
-use crate::run::{run_closed_loop, Drive, RunError, RunObserver, RunOutput, RunSummary};
+use crate::run::{
+    run_fed_loop, Drive, PlanFeed, RunError, RunObserver, RunOutput, RunSummary, WholePlan,
+};
 use crate::scenario::{BackendChoice, CamReport, Scenario, ScenarioError};
 use crate::supervisor::SupervisorReport;
 
@@ -41,6 +45,9 @@ pub enum SessionError {
     /// The recording failed.
     #[error(transparent)]
     Recording(#[from] crate::recording::RecordingError),
+    /// A live source could not be opened or gave nothing to start from.
+    #[error(transparent)]
+    Live(#[from] crate::live::LiveFeedError),
 }
 
 /// Whether the safety supervisor sits between the controller and the backend.
@@ -134,12 +141,24 @@ pub fn run(
     observer: &mut dyn RunObserver,
     stop: &AtomicBool,
 ) -> Result<RunReport, SessionError> {
+    run_fed(scenario, request, &mut WholePlan, observer, stop)
+}
+
+/// [`run`] with the cycles decided, and the plan extended, by `feed` (a live run).
+pub fn run_fed(
+    scenario: &Scenario,
+    request: &RunRequest,
+    feed: &mut dyn PlanFeed,
+    observer: &mut dyn RunObserver,
+    stop: &AtomicBool,
+) -> Result<RunReport, SessionError> {
     let backend = scenario.backend_of(&request.backend)?;
-    run_on(
+    run_on_fed(
         scenario,
         request.controller,
         backend,
         request.supervision,
+        feed,
         observer,
         stop,
     )
@@ -154,12 +173,33 @@ pub fn run_on(
     observer: &mut dyn RunObserver,
     stop: &AtomicBool,
 ) -> Result<RunReport, SessionError> {
+    run_on_fed(
+        scenario,
+        controller,
+        backend,
+        supervision,
+        &mut WholePlan,
+        observer,
+        stop,
+    )
+}
+
+fn run_on_fed(
+    scenario: &Scenario,
+    controller: ControllerKind,
+    backend: Box<dyn ServoBackend>,
+    supervision: Supervision,
+    feed: &mut dyn PlanFeed,
+    observer: &mut dyn RunObserver,
+    stop: &AtomicBool,
+) -> Result<RunReport, SessionError> {
     let mut controller = scenario.controller(controller)?;
     let (out, supervisor) = match supervision {
         Supervision::On => {
             let mut supervised = scenario.supervised(backend)?;
             let drive = Drive::Supervised(&mut supervised);
-            let out = match closed_loop(scenario, drive, controller.as_mut(), observer, stop) {
+            let out = match closed_loop(scenario, feed, drive, controller.as_mut(), observer, stop)
+            {
                 Ok(out) => out,
                 Err(source) => {
                     return Err(match supervised.trip() {
@@ -176,7 +216,7 @@ pub fn run_on(
         Supervision::Off => {
             let mut bare = backend;
             let drive = Drive::Bare(bare.as_mut());
-            let out = closed_loop(scenario, drive, controller.as_mut(), observer, stop)?;
+            let out = closed_loop(scenario, feed, drive, controller.as_mut(), observer, stop)?;
             (out, None)
         }
     };
@@ -192,15 +232,17 @@ pub fn run_on(
 
 fn closed_loop(
     scenario: &Scenario,
+    feed: &mut dyn PlanFeed,
     drive: Drive<'_>,
     controller: &mut dyn Controller,
     observer: &mut dyn RunObserver,
     stop: &AtomicBool,
 ) -> Result<RunOutput, RunError> {
-    run_closed_loop(
+    run_fed_loop(
         &scenario.platform,
         &scenario.config.kinematics,
         &scenario.plan,
+        feed,
         drive,
         controller,
         observer,

@@ -5,9 +5,9 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use super::{error_chain, run, RunReport, RunRequest, SessionError};
+use super::{error_chain, run_fed, RunReport, RunRequest, SessionError};
 use crate::recording::{self, RecorderOptions, RunEnd, ServeOptions, SinkOptions};
-use crate::run::{Observers, RunObserver};
+use crate::run::{Observers, PlanFeed, RunObserver, WholePlan};
 use crate::scenario::Scenario;
 
 /// Where and how to record.
@@ -20,9 +20,9 @@ pub struct RecordOptions {
 }
 
 /// What a recorded run leaves: its report (or error) and what became of the recording.
-pub struct Recorded {
+pub struct Recorded<R = RunReport> {
     /// The run's report, or why it failed (the recording is complete either way).
-    pub report: Result<RunReport, SessionError>,
+    pub report: Result<R, SessionError>,
     /// The .rrd written, with its number of messages.
     pub file: Option<(PathBuf, usize)>,
     /// Cycles and master switches recorded.
@@ -41,6 +41,52 @@ pub struct Recorded {
     pub serving: Option<ServeOptions>,
 }
 
+impl Recorded<()> {
+    /// The recording's outcome with `report` put in (the inverse of [`Recorded::split`]).
+    pub fn with_report<S>(self, report: Result<S, SessionError>) -> Recorded<S> {
+        Recorded {
+            report,
+            file: self.file,
+            cycles: self.cycles,
+            switches: self.switches,
+            warnings: self.warnings,
+            undelivered: self.undelivered,
+            file_error: self.file_error,
+            live: self.live,
+            serving: self.serving,
+        }
+    }
+}
+
+impl<R> Recorded<R> {
+    /// The report taken out, and the recording's outcome left with `Ok(())` in its place.
+    pub fn split(self) -> (Result<R, SessionError>, Recorded<()>) {
+        let Recorded {
+            report,
+            file,
+            cycles,
+            switches,
+            warnings,
+            undelivered,
+            file_error,
+            live,
+            serving,
+        } = self;
+        let rest = Recorded {
+            report: Ok(()),
+            file,
+            cycles,
+            switches,
+            warnings,
+            undelivered,
+            file_error,
+            live,
+            serving,
+        };
+        (report, rest)
+    }
+}
+
 /// Runs `request` on `scenario` with a recording to `options.sinks`; `observer` sees every
 /// cycle too (a progress bar). `on_serving` is called once the hosted server is up, before the
 /// run starts, so a user can open the viewer and watch.
@@ -50,6 +96,31 @@ pub fn record(
     options: &RecordOptions,
     observer: &mut dyn RunObserver,
     on_serving: &mut dyn FnMut(&ServeOptions),
+    stop: &AtomicBool,
+) -> Result<Recorded, SessionError> {
+    record_fed(
+        scenario,
+        request,
+        &mut WholePlan,
+        options,
+        observer,
+        on_serving,
+        &mut |_| Ok(()),
+        stop,
+    )
+}
+
+/// [`record`] with the plan fed by `feed` (a live run); `after` logs what the run alone
+/// knows once it is over (a live run's cues) before the recording is completed.
+#[allow(clippy::too_many_arguments)]
+pub fn record_fed(
+    scenario: &Scenario,
+    request: &RunRequest,
+    feed: &mut dyn PlanFeed,
+    options: &RecordOptions,
+    observer: &mut dyn RunObserver,
+    on_serving: &mut dyn FnMut(&ServeOptions),
+    after: &mut dyn FnMut(&rerun::RecordingStream) -> Result<(), crate::recording::RecordingError>,
     stop: &AtomicBool,
 ) -> Result<Recorded, SessionError> {
     let platform = &scenario.platform;
@@ -83,13 +154,14 @@ pub fn record(
     )?;
     let report = {
         let mut both = Observers(vec![observer, &mut recorder]);
-        run(scenario, request, &mut both, stop)
+        run_fed(scenario, request, feed, &mut both, stop)
     };
     let end = match &report {
         Ok(r) if r.summary.stopped_early => RunEnd::Stopped,
         Ok(_) => RunEnd::Completed,
         Err(e) => RunEnd::Failed(error_chain(e)),
     };
+    after(session.stream())?;
     recorder.finish(&end)?;
     let (cycles, switches, _) = recorder.counts();
     drop(recorder);
@@ -122,8 +194,8 @@ fn platform_info(scenario: &Scenario, request: &RunRequest) -> String {
         scenario.config.run.name,
         request.controller.label(),
         p.urdf.source,
-        scenario.plan.period_s(),
-        scenario.plan.len() - 1
+        scenario.plan.read().period_s(),
+        scenario.plan.read().len() - 1
     );
     for (i, sl) in p.sliders.iter().enumerate() {
         s.push_str(&format!(

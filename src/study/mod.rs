@@ -217,7 +217,7 @@ impl Study {
                     };
                     Ok((
                         scenario.ground_motion.as_ref().map(|g| g.scale_factor),
-                        scenario.plan.period_s(),
+                        scenario.plan.read().period_s(),
                         report,
                     ))
                 }

@@ -140,7 +140,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     let mut stopped = Vec::new();
     let mut traces = Vec::new();
     for &kind in &kinds {
-        let mut progress = Progress::new(scenario.plan.len() - 1, &label(kind.label()));
+        let mut progress = Progress::new(scenario.plan.read().len() - 1, &label(kind.label()));
         let mut trace = Trace::new(1);
         let report = run_one(
             &scenario,
@@ -180,7 +180,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
             let s = build(args, Some(hz))?;
             for &kind in &kinds {
                 let mut progress = Progress::new(
-                    s.plan.len() - 1,
+                    s.plan.read().len() - 1,
                     &label(format!("{} {hz} Hz", kind.label())),
                 );
                 let report = run_one(&s, kind, &mut progress, &stop);
@@ -375,7 +375,10 @@ fn write_report(
     )?;
     // Nine controllers' errors over a 90 s record overlap into a smear; the envelope (the
     // largest |error| in each window, about 200 windows a run) shows where each one is worst.
-    let window_s = (scenario.plan.end_s() / 200.0).max(scenario.plan.period_s());
+    let window_s = {
+        let plan = scenario.plan.read();
+        (plan.end_s() / 200.0).max(plan.period_s())
+    };
     for (c, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
         let mut plot = LinePlot::new(
             format!("{name} error, actual minus planned (Figs. 14-16): largest |error| per {window_s:.2} s"),
@@ -391,7 +394,7 @@ fn write_report(
         write_png(&plot, &dir.join(format!("{name}_error.png")))?;
     }
     // Fig. 13: the power spectrum of the planned cockpit acceleration per axis.
-    let plan = &scenario.plan;
+    let plan = scenario.plan.read();
     let t = plan.period_s();
     let seg = ((plan.len().min(2048)) / 2) * 2;
     if seg >= 4 {

@@ -5,6 +5,7 @@ mod compare;
 mod config;
 mod drives;
 mod kin;
+mod live;
 mod record;
 mod regress;
 mod robust;
@@ -32,6 +33,8 @@ enum Command {
     Fk(kin::FkArgs),
     /// Run a scenario's closed loop headless and print its summary.
     Run(run::RunArgs),
+    /// Drive the platform live from a flight model (UDP) or a flight log, through the washout.
+    Live(live::LiveArgs),
     /// Run every controller on one scenario: the paper's Table 3, the rate study, a report.
     Compare(compare::CompareArgs),
     /// Rerun a baseline's scenario; fail when an RMS attitude error rose past the tolerance.
@@ -70,6 +73,7 @@ fn main() -> std::process::ExitCode {
         Command::Kin(args) => kin::run_kin(&args),
         Command::Fk(args) => kin::run_fk(&args),
         Command::Run(args) => run::run(&args),
+        Command::Live(args) => live::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Regress(args) => regress::run(&args),
         Command::Robust(args) => match robust::run(&args) {

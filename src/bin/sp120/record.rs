@@ -128,11 +128,11 @@ pub fn print_serving(s: &ServeOptions) {
 
 /// What a recorded run gave: its report, the hosted server's stream (serving while it lives)
 /// and what the user asked for and did not get: the file, or a network sink's whole stream.
-pub type Finished = (RunReport, Option<rerun::RecordingStream>, Option<String>);
+pub type Finished<R = RunReport> = (R, Option<rerun::RecordingStream>, Option<String>);
 
 /// Says what became of a recorded run's recording and returns the run's report (or its
 /// error, once the recording is complete).
-pub fn finish(recorded: Recorded) -> anyhow::Result<Finished> {
+pub fn finish<R>(recorded: Recorded<R>) -> anyhow::Result<Finished<R>> {
     for w in &recorded.warnings {
         eprintln!("warning: {w}");
     }

@@ -106,6 +106,18 @@ impl Progress {
         }
     }
 
+    /// A spinner counting cycles, for a run of unknown length (a live one).
+    pub fn spinner(label: &str) -> Self {
+        let bar = crate::common::progress_bar(0, label, " cycles").inspect(|b| {
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{prefix:>12} {spinner} {pos} cycles ({elapsed})",
+            ) {
+                b.set_style(style);
+            }
+        });
+        Self { bar }
+    }
+
     /// Finishes and clears the bar.
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
@@ -138,14 +150,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         eprintln!("note: {note}");
     }
     let sinks = args.record.sinks()?;
-    let mut progress = Progress::new(scenario.plan.len() - 1, &scenario.controller.label());
+    let mut progress = Progress::new(scenario.plan.read().len() - 1, &scenario.controller.label());
     let mut pacer = sp120::run::Pacer::new();
     let mut paced = if args.realtime {
         sp120::run::Observers(vec![&mut progress, &mut pacer])
     } else {
         sp120::run::Observers(vec![&mut progress])
     };
-    let request = RunRequest::new(&scenario).backend(backend_choice(args)?);
+    let request = RunRequest::new(&scenario).backend(backend_choice(
+        &args.backend,
+        &args.interface,
+        &args.drives,
+    )?);
     let report = if sinks.any() {
         let options = RecordOptions {
             sinks,
@@ -205,20 +221,24 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
 }
 
 /// The backend named by `--backend`, `--interface` and `--drives`.
-fn backend_choice(args: &RunArgs) -> anyhow::Result<BackendChoice> {
+pub fn backend_choice(
+    backend: &str,
+    interface: &Option<String>,
+    drives: &Option<PathBuf>,
+) -> anyhow::Result<BackendChoice> {
     let drives = || -> anyhow::Result<DriveDescription> {
-        Ok(match &args.drives {
+        Ok(match drives {
             Some(p) => DriveDescription::from_file(p)?,
             None => DriveDescription::shipped()?,
         })
     };
-    if args.interface.is_some() && args.backend != "ethercat" {
+    if interface.is_some() && backend != "ethercat" {
         anyhow::bail!("--interface is only used with --backend ethercat");
     }
-    Ok(match args.backend.as_str() {
+    Ok(match backend {
         "emulated" => BackendChoice::Emulated(drives()?),
         "ethercat" => {
-            let Some(interface) = args.interface.clone() else {
+            let Some(interface) = interface.clone() else {
                 anyhow::bail!("--backend ethercat needs --interface IFACE (see `sp120 drives`)");
             };
             #[cfg(feature = "ethercat")]

@@ -1,0 +1,222 @@
+//! `sp120 live`: a flight model (or a flight log against the clock) drives the platform through
+//! the washout, with the same supervisor, recording and summary as `sp120 run`.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use sp120::config::ConfigSources;
+use sp120::live::SourceSpec;
+use sp120::session::{self, LiveOptions, LiveReport, RecordOptions};
+
+use crate::common::{write_atomic, ModelArgs};
+
+/// Arguments of `sp120 live`.
+#[derive(Debug, Args)]
+pub struct LiveArgs {
+    /// Where aircraft states come from: `fgnetfdm://HOST:PORT` (FlightGear's native FDM, as
+    /// FlightGear and JSBSim send it), `xplane://HOST:PORT` (X-Plane's UDP DATA), both bound
+    /// on this machine, or `csv:FILE` (a flight log replayed against the clock;
+    /// `csv:builtin:assets/flights/NAME.csv` for a shipped one).
+    #[arg(long, value_name = "SOURCE")]
+    pub source: String,
+    /// A scenario overlay on assets/sp120.toml (controller, plant, [cueing], [live]).
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// switching, fixed, fixed:i (i = 1..6), independent or governed (default: the config's).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// M: plan each cue M control periods late, so the ECAM sees M periods ahead (default:
+    /// [live] lookahead_periods).
+    #[arg(long, value_name = "M")]
+    pub lookahead: Option<usize>,
+    /// A [cueing] preset: classical or gentle (default: the config's [cueing]).
+    #[arg(long, value_name = "PRESET")]
+    pub cueing: Option<String>,
+    /// Stop after this many seconds (default: when the source ends or falls silent).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Pace a csv: source by the wall clock; network sources are always paced.
+    #[arg(long)]
+    pub realtime: bool,
+    /// What to drive: plant (default), emulated or ethercat, as for `sp120 run`.
+    #[arg(long, default_value = "plant", value_parser = ["plant", "emulated", "ethercat"])]
+    pub backend: String,
+    /// The EtherCAT network interface (with --backend ethercat).
+    #[arg(long, value_name = "IFACE")]
+    pub interface: Option<String>,
+    /// The drive description (default: the built-in assets/drives/sp120-drives.toml).
+    #[arg(long, value_name = "FILE")]
+    pub drives: Option<PathBuf>,
+    /// Also write the summary as JSON to this file.
+    #[arg(long, value_name = "PATH.json")]
+    pub summary: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub record: crate::record::RecordArgs,
+}
+
+fn sources(args: &LiveArgs) -> anyhow::Result<ConfigSources> {
+    use toml::Value::{Integer, String as Text};
+    let scenario = match &args.scenario {
+        Some(p) => crate::common::Scenario::File(p),
+        None => crate::common::Scenario::None,
+    };
+    let mut o = args.model.sources(scenario)?;
+    o = o.flag("live", "run.name", Text("live".into()));
+    if let Some(c) = &args.controller {
+        o = o.flag("--controller", "controller.kind", Text(c.clone()));
+    }
+    if let Some(m) = args.lookahead {
+        o = o.flag(
+            "--lookahead",
+            "live.lookahead_periods",
+            Integer(i64::try_from(m)?),
+        );
+    }
+    if let Some(name) = &args.cueing {
+        let Some(preset) = sp120::cueing::CueingSettings::preset(name) else {
+            anyhow::bail!(
+                "--cueing {name}: not one of {}",
+                sp120::cueing::PRESETS.join(", ")
+            );
+        };
+        let table = toml::Value::try_from(&preset)?;
+        o = o.flag("--cueing", "cueing", table);
+    }
+    crate::common::timing_flags(o, args.duration, None)
+}
+
+/// `sp120 live`.
+pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
+    let stop = crate::signal::stop_flag()?;
+    let source = SourceSpec::parse(&args.source)?;
+    let config = sources(args)?.resolve()?;
+    let platform = args.model.platform(&config)?;
+    let backend = crate::run::backend_choice(&args.backend, &args.interface, &args.drives)?;
+    let controller = match &args.controller {
+        Some(c) => Some(sp120::controller::ControllerKind::parse(
+            c,
+            config.controller.fixed_master,
+        )?),
+        None => None,
+    };
+    let realtime = args.realtime || !matches!(source, SourceSpec::Csv(_));
+    if matches!(source, SourceSpec::Udp { .. }) {
+        eprintln!("waiting for {} ...", args.source);
+    }
+    let options = LiveOptions {
+        source,
+        controller,
+        backend,
+        realtime,
+    };
+    let sinks = args.record.sinks()?;
+    let record = sinks.any().then(|| RecordOptions {
+        sinks,
+        recorder: sp120::recording::RecorderOptions {
+            batch_cycles: args.record.batch_cycles,
+            ..Default::default()
+        },
+    });
+    let mut progress = crate::run::Progress::spinner("live");
+    let outcome = session::live(
+        config,
+        platform,
+        &options,
+        record.as_ref(),
+        &mut progress,
+        &mut crate::record::print_serving,
+        stop,
+    );
+    progress.finish();
+    let outcome = outcome?;
+    let (report, live, lost) = match outcome.recording {
+        Some(rec) => crate::record::finish(rec.with_report(outcome.report))?,
+        None => (outcome.report?, None, None),
+    };
+    if let Some(path) = &args.summary {
+        write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    crate::run::print_summary(&report.run);
+    print_live(&report);
+    if let Some(s) = &report.live.silence {
+        eprintln!(
+            "stopped: no accepted state since t = {:.3} s (noticed at {:.3} s; live.stale_after_s); stopped and parked",
+            s.last_accepted_s, s.noticed_s
+        );
+    } else if report.run.summary.stopped_early {
+        eprintln!(
+            "stopped early on request after {} cycles",
+            report.run.summary.cycles
+        );
+        if let Some(code) = crate::signal::exit_status() {
+            return Err(crate::common::StoppedBySignal(code).into());
+        }
+    }
+    if let Some(reason) = lost {
+        anyhow::bail!("{reason}");
+    }
+    if let Some(live) = live {
+        eprintln!("run finished; still serving (addresses above), press Ctrl-C to stop");
+        crate::signal::wait_for_stop(stop);
+        drop(live);
+    }
+    if report.live.silence.is_some() {
+        anyhow::bail!("the source fell silent");
+    }
+    Ok(())
+}
+
+fn print_live(r: &LiveReport) {
+    let l = &r.live;
+    let g = &l.gate;
+    println!(
+        "live: {} | look-ahead M = {} ({:.0} ms) | gate: {} accepted, {} malformed, {} non-finite, {} implausible, {} duplicate, {} late, {} spike-limited",
+        l.source,
+        l.lookahead_periods,
+        1e3 * l.lookahead_delay_s,
+        g.accepted,
+        g.malformed,
+        g.non_finite,
+        g.implausible,
+        g.duplicate,
+        g.late,
+        g.spike_limited
+    );
+    println!(
+        "feed: {} cycles without new data, workspace-limited {} (scale down to {:.3}), {} cues refused, {} extrapolated samples held",
+        l.feed.cycles_without_data,
+        l.feed.workspace_limited,
+        l.feed.min_workspace_scale,
+        l.feed.cues_refused,
+        l.feed.extrapolation_held
+    );
+    println!(
+        "transport delay {:.1} ms ({} channel, correlation {:.3})",
+        1e3 * l.pilot.transport_delay_s,
+        l.pilot.delay_channel,
+        l.pilot.delay_correlation
+    );
+    println!("cue     RMS error   demanded RMS  delivered RMS  correlation  false cues");
+    for (name, c) in sp120::live::cues::CHANNELS.iter().zip(&l.pilot.channels) {
+        println!(
+            "{name:<4} {:>12.4e} {:>13.4e} {:>14.4e} {:>12.3} {:>10.2} %",
+            c.rms_error,
+            c.demanded_rms,
+            c.delivered_rms,
+            c.correlation,
+            100.0 * c.false_cue_fraction
+        );
+    }
+    if let Some(t) = &l.pacing {
+        println!(
+            "paced loop: {} cycles, {} missed deadlines | wake-up lateness median {:.0} us, p99 {:.0} us, max {:.0} us",
+            t.cycles,
+            t.missed_deadlines,
+            t.jitter_median_ns / 1e3,
+            t.jitter_p99_ns / 1e3,
+            t.jitter_max_ns / 1e3
+        );
+    }
+}

@@ -1,0 +1,284 @@
+//! What the pilot feels: the specific force and rotation rate the washout asked for, against
+//! those the platform delivered, at the cockpit's reference point G in the cockpit frame.
+//!
+//! The demand is the aircraft's, after the washout's scale and limit: what the cueing means
+//! the pilot to feel. The delivery is differentiated from the cockpit's actual poses (the
+//! plant's ground truth, or forward kinematics of the measured sliders on hardware): the
+//! acceleration of G by central second differences, the rotation rate from the relative
+//! rotation over two periods, and the specific force `R^T (a + (0, 0, g))`, gravity included,
+//! so that a tilt is felt as the surge or sway it stands for.
+
+use nalgebra::{Rotation3, Vector3};
+use serde::Serialize;
+
+use crate::cueing::{AircraftState, Cue, G};
+use crate::pose::Pose;
+use crate::run::{CycleFrame, ObserverError, RunObserver};
+
+/// The names of the six channels, in order.
+pub const CHANNELS: [&str; 6] = ["fx", "fy", "fz", "p", "q", "r"];
+
+/// One cycle's demand, as the feed made it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CueSample {
+    /// Specific force asked for, cockpit frame FLU (m/s^2).
+    pub specific_force_m_s2: [f64; 3],
+    /// Rotation rate asked for, cockpit frame FLU (rad/s).
+    pub omega_rad_s: [f64; 3],
+    /// The pose planned for it, as it arrived (before the look-ahead delay): x, y, z (base,
+    /// m), roll, pitch, yaw (rad).
+    pub pose: [f64; 6],
+    /// The tilt-coordination part of roll and pitch (rad).
+    pub tilt_rad: [f64; 2],
+    /// The aircraft's attitude: roll, pitch, yaw (rad).
+    pub aircraft_attitude_rad: [f64; 3],
+}
+
+/// The demand of every cycle, in order.
+#[derive(Debug, Clone, Default)]
+pub struct CueTrace {
+    /// One per cycle from cycle 0.
+    pub samples: Vec<CueSample>,
+}
+
+impl CueTrace {
+    /// Appends a cycle's demand.
+    pub fn push(&mut self, cue: &Cue, aircraft: &AircraftState, pose: [f64; 6]) {
+        self.samples.push(CueSample {
+            specific_force_m_s2: cue.demanded_specific_force_flu_m_s2,
+            omega_rad_s: cue.demanded_omega_flu_rad_s,
+            pose,
+            tilt_rad: cue.tilt_rad,
+            aircraft_attitude_rad: aircraft.attitude_rad,
+        });
+    }
+}
+
+/// The cockpit's actual pose of every cycle: a [`RunObserver`].
+#[derive(Debug, Clone, Default)]
+pub struct DeliveredTrace {
+    /// One per cycle from cycle 0.
+    pub poses: Vec<Pose>,
+}
+
+impl RunObserver for DeliveredTrace {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), ObserverError> {
+        self.poses.push(*frame.actual);
+        Ok(())
+    }
+}
+
+/// The delivered specific force (cockpit frame, m/s^2) and rotation rate (cockpit frame,
+/// rad/s) at each inner sample `1..n-1` of `poses`, by central differences.
+pub fn delivered(poses: &[Pose], period_s: f64) -> Vec<([f64; 3], [f64; 3])> {
+    let rot = |p: &Pose| p.angles.rotation();
+    (1..poses.len().saturating_sub(1))
+        .map(|k| {
+            let (a, b, c) = (&poses[k - 1], &poses[k], &poses[k + 1]);
+            let acc =
+                (c.position_base - 2.0 * b.position_base + a.position_base) / (period_s * period_s);
+            let r = rot(b);
+            let f = r.transpose() * (acc + Vector3::new(0.0, 0.0, G));
+            let rel = Rotation3::from_matrix_unchecked(rot(c) * rot(a).transpose());
+            let w_base = rel.scaled_axis() / (2.0 * period_s);
+            let w = r.transpose() * w_base;
+            ([f.x, f.y, f.z], [w.x, w.y, w.z])
+        })
+        .collect()
+}
+
+/// One channel's comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ChannelCues {
+    /// RMS of delivered minus demanded (m/s^2 or rad/s).
+    pub rms_error: f64,
+    /// RMS of the demand's deviation from level flight.
+    pub demanded_rms: f64,
+    /// RMS of the delivery's deviation from rest.
+    pub delivered_rms: f64,
+    /// Correlation of delivered with demanded (1: same shape); 0 when either is constant.
+    pub correlation: f64,
+    /// Share of the cycles with a false cue: delivered of the other sign than demanded, and
+    /// beyond the threshold.
+    pub false_cue_fraction: f64,
+}
+
+/// Per run: what the pilot was asked to feel against what the platform delivered.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PilotCues {
+    /// Samples compared.
+    pub samples: usize,
+    /// fx, fy, fz (specific force, m/s^2) and p, q, r (rotation rate, rad/s), cockpit frame
+    /// FLU, in [`CHANNELS`] order.
+    pub channels: Vec<ChannelCues>,
+    /// The transport delay: the lag at which the delivered pose best correlates with the cue
+    /// pose as it arrived (s), on the pose channel the cue moved most.
+    pub transport_delay_s: f64,
+    /// That channel (x, y, z, roll, pitch, yaw).
+    pub delay_channel: String,
+    /// The correlation at that lag.
+    pub delay_correlation: f64,
+}
+
+/// Thresholds of [`evaluate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CueThresholds {
+    /// False-cue threshold for specific force (m/s^2).
+    pub specific_force_m_s2: f64,
+    /// False-cue threshold for rotation rate (rad/s).
+    pub omega_rad_s: f64,
+    /// Largest lag searched for the delay (s).
+    pub max_delay_s: f64,
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    (s / n.max(1) as f64).sqrt()
+}
+
+/// Pearson's correlation of `a` and `b` (equal lengths); 0 when either is constant.
+pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let (ma, mb) = (mean(a), mean(b));
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    if saa <= 0.0 || sbb <= 0.0 {
+        0.0
+    } else {
+        sab / (saa * sbb).sqrt()
+    }
+}
+
+/// The lag (in samples, with a parabolic refinement) in `0..=max_lag` at which `later` best
+/// correlates with `earlier`, and that correlation.
+pub fn best_lag(earlier: &[f64], later: &[f64], max_lag: usize) -> (f64, f64) {
+    let n = earlier.len().min(later.len());
+    let corr = |lag: usize| -> f64 {
+        if lag + 2 >= n {
+            return f64::NEG_INFINITY;
+        }
+        correlation(&earlier[..n - lag], &later[lag..n])
+    };
+    let c: Vec<f64> = (0..=max_lag).map(corr).collect();
+    let (best, cb) = c
+        .iter()
+        .copied()
+        .enumerate()
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |acc, (i, x)| if x > acc.1 { (i, x) } else { acc },
+        );
+    let mut lag = best as f64;
+    if best > 0 && best < max_lag {
+        let (l, r) = (c[best - 1], c[best + 1]);
+        let d = l - 2.0 * cb + r;
+        if d < 0.0 && l.is_finite() && r.is_finite() {
+            lag += 0.5 * (l - r) / d;
+        }
+    }
+    (lag, cb.max(-1.0))
+}
+
+/// Compares `trace` with the `actual` poses of the same cycles at `period_s`.
+pub fn evaluate(trace: &CueTrace, actual: &[Pose], period_s: f64, th: &CueThresholds) -> PilotCues {
+    let n = trace.samples.len().min(actual.len());
+    let got = delivered(&actual[..n], period_s);
+    // `got[j]` is sample j + 1.
+    let demand = &trace.samples[1..(got.len() + 1).min(n.max(1))];
+    let level = [0.0, 0.0, G, 0.0, 0.0, 0.0];
+    let mut channels = Vec::with_capacity(6);
+    for c in 0..6 {
+        let pick = |f: &[f64; 3], w: &[f64; 3]| if c < 3 { f[c] } else { w[c - 3] };
+        let want: Vec<f64> = demand
+            .iter()
+            .map(|d| pick(&d.specific_force_m_s2, &d.omega_rad_s))
+            .collect();
+        let have: Vec<f64> = got.iter().map(|(f, w)| pick(f, w)).collect();
+        let threshold = if c < 3 {
+            th.specific_force_m_s2
+        } else {
+            th.omega_rad_s
+        };
+        let false_cues = want
+            .iter()
+            .zip(&have)
+            .filter(|(d, a)| {
+                let (d, a) = (*d - level[c], *a - level[c]);
+                d * a < 0.0 && a.abs() > threshold
+            })
+            .count();
+        channels.push(ChannelCues {
+            rms_error: rms(want.iter().zip(&have).map(|(d, a)| a - d)),
+            demanded_rms: rms(want.iter().map(|d| d - level[c])),
+            delivered_rms: rms(have.iter().map(|a| a - level[c])),
+            correlation: correlation(&want, &have),
+            false_cue_fraction: false_cues as f64 / want.len().max(1) as f64,
+        });
+    }
+    let names = ["x", "y", "z", "roll", "pitch", "yaw"];
+    let cue_pose =
+        |c: usize| -> Vec<f64> { trace.samples[..n].iter().map(|s| s.pose[c]).collect() };
+    let act_pose = |c: usize| -> Vec<f64> { actual[..n].iter().map(|p| p.to_array()[c]).collect() };
+    let spread = |v: &[f64]| rms(v.iter().map(|x| x - mean(v)));
+    let channel = (0..6)
+        .max_by(|&a, &b| spread(&cue_pose(a)).total_cmp(&spread(&cue_pose(b))))
+        .unwrap_or(3);
+    let max_lag = (th.max_delay_s / period_s).round() as usize;
+    let (lag, corr) = best_lag(&cue_pose(channel), &act_pose(channel), max_lag);
+    PilotCues {
+        samples: got.len(),
+        channels,
+        transport_delay_s: lag * period_s,
+        delay_channel: names[channel].into(),
+        delay_correlation: corr,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_still_platform_delivers_one_g_up_and_no_rotation() {
+        let p = Pose::from_array([0.0, 0.0, 0.6, 0.0, 0.0, 0.0]);
+        let d = delivered(&[p; 3], 0.01);
+        assert_eq!(d.len(), 1);
+        assert!((d[0].0[2] - G).abs() < 1e-12 && d[0].0[0].abs() < 1e-12);
+        assert!(d[0].1.iter().all(|w| w.abs() < 1e-12));
+    }
+
+    #[test]
+    fn a_tilted_platform_delivers_gravity_as_surge_and_a_constant_rate_is_found() {
+        // Pitched nose-up by 0.1 rad: gravity's specific force in the cockpit has
+        // x = -g sin(0.1) (see `Washout::tilt_target`).
+        let p = Pose::from_array([0.0, 0.0, 0.6, 0.0, 0.1, 0.0]);
+        let d = delivered(&[p; 3], 0.01);
+        assert!((d[0].0[0] + G * 0.1f64.sin()).abs() < 1e-9, "{:?}", d[0].0);
+        // Rolling at 0.2 rad/s about x from level: p = 0.2 in the cockpit frame.
+        let roll = |t: f64| Pose::from_array([0.0, 0.0, 0.6, 0.2 * t, 0.0, 0.0]);
+        let d = delivered(&[roll(0.0), roll(0.01), roll(0.02)], 0.01);
+        assert!((d[0].1[0] - 0.2).abs() < 1e-9, "{:?}", d[0].1);
+    }
+
+    #[test]
+    fn the_lag_of_a_delayed_copy_is_found_to_a_fraction_of_a_sample() {
+        let x: Vec<f64> = (0..2000).map(|k| (k as f64 * 0.01 * 1.3).sin()).collect();
+        // Delayed by 7.5 samples: the mean of the 7- and 8-sample shifts.
+        let y: Vec<f64> = (0..2000)
+            .map(|k| {
+                let t = (k as f64 - 7.5) * 0.01 * 1.3;
+                t.sin()
+            })
+            .collect();
+        let (lag, c) = best_lag(&x, &y, 50);
+        assert!((lag - 7.5).abs() < 0.05, "{lag}");
+        assert!(c > 0.999);
+    }
+}

@@ -1,0 +1,200 @@
+//! A live run as one library call: a source opened, the feed started on its first state, the
+//! scenario built around the feed's plan, and the same supervised loop, recording and summary
+//! as `sp120 run`, with what only a live run knows added to the report.
+
+use std::cell::RefCell;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use super::{record_fed, run_fed, RecordOptions, Recorded, RunReport, RunRequest, SessionError};
+use crate::backend::CycleTiming;
+use crate::config::Config;
+use crate::controller::ControllerKind;
+use crate::cueing::GateCounts;
+use crate::live::cues::{evaluate, CueThresholds};
+use crate::live::feed::Silence;
+use crate::live::{DeliveredTrace, FeedCounts, LiveFeed, PilotCues, SourceSpec};
+use crate::plan::SharedPlan;
+use crate::platform::Platform;
+use crate::recording::ServeOptions;
+use crate::run::{CycleFrame, FeedStep, ObserverError, Observers, Pacer, PlanFeed, RunObserver};
+use crate::scenario::{BackendChoice, Scenario};
+use crate::session::Supervision;
+
+/// What to run live.
+#[derive(Debug, Clone)]
+pub struct LiveOptions {
+    /// Where the aircraft states come from.
+    pub source: SourceSpec,
+    /// The controller (default: the config's).
+    pub controller: Option<ControllerKind>,
+    /// The backend.
+    pub backend: BackendChoice,
+    /// Pace the loop by the wall clock (the default for network sources; a log may run as
+    /// fast as the machine can, which is the same run, sooner).
+    pub realtime: bool,
+}
+
+/// What only a live run knows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LiveFacts {
+    /// The source.
+    pub source: String,
+    /// M, the look-ahead in periods ...
+    pub lookahead_periods: usize,
+    /// ... and the delay it adds, M T (s).
+    pub lookahead_delay_s: f64,
+    /// What the gate saw.
+    pub gate: GateCounts,
+    /// What the feed did.
+    pub feed: FeedCounts,
+    /// When the run stopped because the source fell silent.
+    pub silence: Option<Silence>,
+    /// What the pilot was asked to feel against what the platform delivered.
+    pub pilot: PilotCues,
+    /// The loop's wall-clock timing, when paced.
+    pub pacing: Option<CycleTiming>,
+}
+
+/// A live run's report: the run's, and the live facts.
+#[derive(Debug, Clone, Serialize)]
+pub struct LiveReport {
+    /// The run's report, as `sp120 run --summary` writes it.
+    #[serde(flatten)]
+    pub run: RunReport,
+    /// The live part.
+    pub live: LiveFacts,
+}
+
+/// What a live run leaves: its report, and the recording's outcome when there is one.
+pub struct LiveOutcome {
+    /// The report, or why the run failed.
+    pub report: Result<LiveReport, SessionError>,
+    /// The recording, when one was asked for (its report taken out into the one above).
+    pub recording: Option<Recorded<()>>,
+}
+
+struct Feed<'a>(&'a RefCell<LiveFeed>);
+
+impl PlanFeed for Feed<'_> {
+    fn before_cycle(&mut self, k: usize, plan: &SharedPlan) -> Result<FeedStep, ObserverError> {
+        self.0.borrow_mut().before_cycle(k, plan)
+    }
+}
+
+struct Delivered<'a>(&'a RefCell<DeliveredTrace>);
+
+impl RunObserver for Delivered<'_> {
+    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), ObserverError> {
+        self.0.borrow_mut().on_cycle(frame)
+    }
+}
+
+/// Runs `options` live: opens the source, waits for its first state, builds the scenario on
+/// `config` around the feed's plan, and runs until the source ends, falls silent, or `stop`
+/// is set. With `record`, the run is recorded as `session::record` records one, with the
+/// cues added.
+pub fn live(
+    config: Config,
+    platform: Platform,
+    options: &LiveOptions,
+    record: Option<&RecordOptions>,
+    observer: &mut dyn RunObserver,
+    on_serving: &mut dyn FnMut(&ServeOptions),
+    stop: &AtomicBool,
+) -> Result<LiveOutcome, SessionError> {
+    let platform = Arc::new(platform);
+    let period_s = config.run.control_period_s;
+    let source = options
+        .source
+        .open()
+        .map_err(crate::live::LiveFeedError::from)?;
+    let (feed, plan) = LiveFeed::start(
+        platform.clone(),
+        &config.cueing,
+        &config.live,
+        source,
+        period_s,
+        config.controller.window_points,
+    )?;
+    let feed = feed.until(config.run.duration_s, config.run.max_cycles);
+    let live_settings = config.live.clone();
+    let scenario = Scenario::with_plan(config, platform, plan)?;
+    let request = RunRequest {
+        controller: options.controller.unwrap_or(scenario.controller),
+        backend: options.backend.clone(),
+        supervision: Supervision::On,
+    };
+    let feed = RefCell::new(feed);
+    let delivered = RefCell::new(DeliveredTrace::default());
+    let mut pacer = options.realtime.then(Pacer::new);
+    let facts = |pacer: &Option<Pacer>| {
+        let feed = feed.borrow();
+        let thresholds = CueThresholds {
+            specific_force_m_s2: live_settings.false_cue_specific_force_m_s2,
+            omega_rad_s: live_settings.false_cue_omega_rad_s,
+            max_delay_s: live_settings.max_delay_s,
+        };
+        LiveFacts {
+            source: feed.source_name(),
+            lookahead_periods: live_settings.lookahead_periods,
+            lookahead_delay_s: live_settings.lookahead_periods as f64 * period_s,
+            gate: feed.gate_counts(),
+            feed: feed.counts,
+            silence: feed.silence.clone(),
+            pilot: evaluate(
+                &feed.trace,
+                &delivered.borrow().poses,
+                period_s,
+                &thresholds,
+            ),
+            pacing: pacer.as_ref().map(Pacer::timing),
+        }
+    };
+    let mut watchers: Vec<&mut dyn RunObserver> = vec![observer];
+    if let Some(p) = pacer.as_mut() {
+        watchers.push(p);
+    }
+    let mut delivered_observer = Delivered(&delivered);
+    watchers.push(&mut delivered_observer);
+    let mut all = Observers(watchers);
+    let mut fed = Feed(&feed);
+    match record {
+        None => {
+            let run = run_fed(&scenario, &request, &mut fed, &mut all, stop);
+            drop(all);
+            Ok(LiveOutcome {
+                report: run.map(|run| LiveReport {
+                    run,
+                    live: facts(&pacer),
+                }),
+                recording: None,
+            })
+        }
+        Some(rec) => {
+            let mut after = |stream: &rerun::RecordingStream| {
+                crate::recording::cues::log(
+                    stream,
+                    &feed.borrow().trace,
+                    &delivered.borrow().poses,
+                    period_s,
+                )
+            };
+            let recorded = record_fed(
+                &scenario, &request, &mut fed, rec, &mut all, on_serving, &mut after, stop,
+            )?;
+            drop(all);
+            let (run, recorded) = recorded.split();
+            let report = run.map(|run| LiveReport {
+                run,
+                live: facts(&pacer),
+            });
+            Ok(LiveOutcome {
+                report,
+                recording: Some(recorded),
+            })
+        }
+    }
+}

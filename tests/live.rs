@@ -1,0 +1,231 @@
+//! Live runs end to end: a flight log against the clock, FGNetFDM and X-Plane packets over UDP
+//! on loopback (with a hostile stream mixed in), and the sources' bad input.
+
+use std::net::UdpSocket;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use sp120::config::Config;
+use sp120::cueing::{AircraftState, Protocol};
+use sp120::live::SourceSpec;
+use sp120::motion::FlightLog;
+use sp120::platform::Platform;
+use sp120::scenario::BackendChoice;
+use sp120::session::{self, LiveOptions, LiveReport, SessionError};
+
+const FLIGHT: &str = "builtin:assets/flights/c172_climbing_turn.csv";
+
+fn config(extra: &str) -> Config {
+    let overlay = format!("[plant]\nkind = \"model\"\n{extra}");
+    Config::from_overlay_texts(&[("test overlay", &overlay)]).expect("config")
+}
+
+fn live(config: Config, source: SourceSpec, realtime: bool) -> Result<LiveReport, SessionError> {
+    let platform = Platform::shipped(&config.platform).expect("platform");
+    let options = LiveOptions {
+        source,
+        controller: None,
+        backend: BackendChoice::Plant,
+        realtime,
+    };
+    let out = session::live(
+        config,
+        platform,
+        &options,
+        None,
+        &mut sp120::run::NoObserver,
+        &mut |_| {},
+        &AtomicBool::new(false),
+    )?;
+    out.report
+}
+
+fn csv_run(m: usize) -> LiveReport {
+    let c = config(&format!(
+        "[run]\nduration_s = 20.0\n[live]\nlookahead_periods = {m}\n"
+    ));
+    live(c, SourceSpec::Csv(FLIGHT.into()), false).expect("live run")
+}
+
+#[test]
+fn a_logged_flight_runs_live_and_the_look_ahead_adds_exactly_its_delay() {
+    let r0 = csv_run(0);
+    let r5 = csv_run(5);
+    let t = 0.01;
+    for (m, r) in [(0usize, &r0), (5, &r5)] {
+        let l = &r.live;
+        // 20 s of a 100 Hz log: the samples at 0, 0.01, ..., 20.00 s.
+        assert_eq!(l.gate.accepted, 2001, "M = {m}");
+        assert_eq!(l.feed.cues_refused, 0);
+        assert!(r.run.supervisor.as_ref().unwrap().trip.is_none());
+        assert!(!r.run.summary.stopped_early);
+        assert!(
+            (l.pilot.transport_delay_s - m as f64 * t).abs() < t,
+            "M = {m}: delay {} s",
+            l.pilot.transport_delay_s
+        );
+    }
+    // The delay line is the only difference between them: M = 5 is 5 periods later.
+    let extra = r5.live.pilot.transport_delay_s - r0.live.pilot.transport_delay_s;
+    assert!((extra - 5.0 * t).abs() < 0.2 * t, "{extra} s");
+    // The same log gives the same run (a live run from a log is deterministic).
+    let again = csv_run(5);
+    assert_eq!(
+        again.run.summary.rms_attitude_error_rad,
+        r5.run.summary.rms_attitude_error_rad
+    );
+    assert_eq!(again.live.pilot, r5.live.pilot);
+}
+
+fn free_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .and_then(|s| s.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+/// The log's states from `t0`, one per 10 ms, for `seconds`.
+fn states(seconds: f64) -> Vec<AircraftState> {
+    let log = FlightLog::from_file(FLIGHT).expect("log");
+    log.samples
+        .into_iter()
+        .take((seconds / 0.01) as usize)
+        .collect()
+}
+
+/// What the sender sent.
+#[derive(Debug, Default)]
+struct Sent {
+    good: u64,
+    malformed: u64,
+    non_finite: u64,
+    duplicate: u64,
+}
+
+/// Sends `states` as `protocol` packets to `port` at 100 Hz, after a pause that lets the
+/// receiver bind; with `hostile`, a bad packet of each kind every few good ones, and a burst.
+fn send(protocol: Protocol, port: u16, states: Vec<AircraftState>, hostile: bool) -> Sent {
+    std::thread::sleep(Duration::from_millis(300));
+    let sock = UdpSocket::bind("127.0.0.1:0").expect("sender");
+    let to = ("127.0.0.1", port);
+    let mut sent = Sent::default();
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let start = std::time::Instant::now();
+    for (k, s) in states.iter().enumerate() {
+        let due = Duration::from_secs_f64(k as f64 * 0.01);
+        if let Some(w) = due.checked_sub(start.elapsed()) {
+            std::thread::sleep(w);
+        }
+        let good = protocol.encode(s);
+        sock.send_to(&good, to).expect("send");
+        sent.good += 1;
+        if !hostile {
+            continue;
+        }
+        match k % 10 {
+            1 => {
+                // Random bytes of the right length.
+                let junk: Vec<u8> = (0..good.len())
+                    .map(|_| {
+                        rng ^= rng << 13;
+                        rng ^= rng >> 7;
+                        rng ^= rng << 17;
+                        (rng >> 24) as u8
+                    })
+                    .collect();
+                sock.send_to(&junk, to).expect("send");
+                sent.malformed += 1;
+            }
+            3 => {
+                sock.send_to(&good[..good.len() / 2], to).expect("send");
+                sent.malformed += 1;
+            }
+            5 => {
+                let mut nan = *s;
+                nan.specific_force_frd_m_s2[0] = f64::NAN;
+                sock.send_to(&protocol.encode(&nan), to).expect("send");
+                sent.non_finite += 1;
+            }
+            7 => {
+                sock.send_to(&good, to).expect("send");
+                sent.duplicate += 1;
+            }
+            _ => {}
+        }
+        if k == 100 {
+            // A flood: 1000 copies of the last packet at once.
+            for _ in 0..1000 {
+                sock.send_to(&good, to).expect("send");
+            }
+            sent.duplicate += 1000;
+        }
+    }
+    sent
+}
+
+#[test]
+fn fgnetfdm_over_udp_with_a_hostile_stream_counts_every_bad_packet_and_stops_on_silence() {
+    let port = free_port();
+    let sender = std::thread::spawn(move || send(Protocol::FgNetFdm, port, states(3.0), true));
+    let c = config("[live]\nfirst_data_timeout_s = 5.0\n");
+    let spec = SourceSpec::parse(&format!("fgnetfdm://127.0.0.1:{port}")).unwrap();
+    let r = live(c, spec, true).expect("live run");
+    let sent = sender.join().unwrap();
+    let l = &r.live;
+    let g = &l.gate;
+    // Every good packet passed (the first one before the run started, the rest during it);
+    // every bad one was counted where it belongs and none reached the planner.
+    assert_eq!(g.accepted, sent.good, "{g:?} {sent:?}");
+    assert_eq!(g.malformed, sent.malformed, "{g:?}");
+    // FGNetFDM checks the field: a NaN force is refused before anything else.
+    assert_eq!(g.non_finite, sent.non_finite, "{g:?}");
+    // The flood overflows the socket's buffer, which drops what does not fit (as it would
+    // for any receiver); every single duplicate is counted.
+    assert!(
+        g.duplicate >= sent.duplicate - 1000 && g.duplicate <= sent.duplicate,
+        "{g:?} {sent:?}"
+    );
+    // The sender stopped: the run noticed the silence and stopped and parked.
+    let silence = l.silence.as_ref().expect("stopped by silence");
+    assert!(silence.noticed_s - silence.last_accepted_s > 0.5);
+    assert!(r.run.summary.stopped_early);
+    let sup = r.run.supervisor.as_ref().unwrap();
+    assert!(sup.trip.is_none() && sup.park_cycles > 0, "{sup:?}");
+    let pacing = l.pacing.expect("a network source is paced");
+    assert!(pacing.cycles > 250, "{pacing:?}");
+}
+
+#[test]
+fn xplane_data_packets_drive_a_live_run() {
+    let port = free_port();
+    let sender = std::thread::spawn(move || send(Protocol::XPlane, port, states(1.5), false));
+    let c = config("[live]\nfirst_data_timeout_s = 5.0\n");
+    let spec = SourceSpec::parse(&format!("xplane://127.0.0.1:{port}")).unwrap();
+    let r = live(c, spec, true).expect("live run");
+    let sent = sender.join().unwrap();
+    assert_eq!(r.live.gate.accepted, sent.good, "{:?}", r.live.gate);
+    assert_eq!(r.live.gate.malformed, 0);
+    assert!(r.live.silence.is_some());
+}
+
+#[test]
+fn bad_sources_are_refused_with_what_was_given() {
+    for bad in [
+        "udp://127.0.0.1:5502",
+        "csv:",
+        "fgnetfdm://no-such-host.invalid:1",
+    ] {
+        let e = SourceSpec::parse(bad).expect_err(bad).to_string();
+        assert!(e.contains(bad), "{e}");
+    }
+    // A source that never sends: the run does not start, and says why.
+    let port = free_port();
+    let c = config("[live]\nfirst_data_timeout_s = 0.3\n");
+    let spec = SourceSpec::parse(&format!("fgnetfdm://127.0.0.1:{port}")).unwrap();
+    let e = live(c, spec, true).expect_err("no data");
+    let text = sp120::session::error_chain(&e);
+    assert!(
+        text.contains("no accepted aircraft state") && text.contains("0.3"),
+        "{text}"
+    );
+}
