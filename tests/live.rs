@@ -77,6 +77,30 @@ fn a_logged_flight_runs_live_and_the_look_ahead_adds_exactly_its_delay() {
     assert_eq!(again.live.pilot, r5.live.pilot);
 }
 
+#[test]
+fn the_take_off_stays_inside_the_workspace_margins_on_the_rapier_plant() {
+    // The lift-off of the shipped take-off log drives links 5 and 6 together within a few
+    // cycles: a workspace limiter that only lags behind it lets the plant fault on their
+    // clearance (it did, before the limiter looked ahead and cut at once).
+    let c = Config::from_overlay_texts(&[("test overlay", "[plant]\nkind = \"rapier\"\n")])
+        .expect("config");
+    let half_margin = 0.5 * c.live.min_link_clearance_m;
+    let r = live(
+        c,
+        SourceSpec::Csv("builtin:assets/flights/c172_takeoff_climb.csv".into()),
+        false,
+    )
+    .expect("live run");
+    let s = &r.run.summary;
+    assert!(r.run.supervisor.as_ref().unwrap().trip.is_none());
+    let clearance = s
+        .min_clearance_m
+        .expect("the rapier plant checks clearance");
+    assert!(clearance >= half_margin, "{clearance} m");
+    assert!(r.live.feed.workspace_limited > 0 && r.live.feed.min_workspace_scale < 1.0);
+    assert_eq!(r.live.feed.cues_refused, 0);
+}
+
 fn free_port() -> u16 {
     UdpSocket::bind("127.0.0.1:0")
         .and_then(|s| s.local_addr())

@@ -58,6 +58,9 @@ pub struct FeedCounts {
     pub cycles_without_data: u64,
     /// Cycles whose cue the workspace limiter scaled down.
     pub workspace_limited: u64,
+    /// Cycles in which the lag had fallen behind and the scale was cut at once to what half
+    /// the margins allow.
+    pub workspace_cut: u64,
     /// The smallest workspace scale applied (1: none).
     pub min_workspace_scale: f64,
     /// Cues the plan refused even so (held at the last planned pose instead).
@@ -88,6 +91,7 @@ pub struct LiveFeed {
     last: AircraftState,
     scale: f64,
     scale_rate: f64,
+    last_offset: Vector6<f64>,
     /// The last three arrived poses, newest first, for their derivatives.
     poses: [Vector6<f64>; 3],
     /// The last arrived sample's motion, extrapolated from ...
@@ -152,6 +156,7 @@ impl LiveFeed {
             last: first,
             scale: 1.0,
             scale_rate: 0.0,
+            last_offset: Vector6::zeros(),
             poses: [Vector6::from(home); 3],
             arrived: CockpitMotion::at_rest(Pose::from_array(home)),
             arrived_rates: (Vector6::zeros(), Vector6::zeros()),
@@ -165,7 +170,7 @@ impl LiveFeed {
             },
             silence: None,
         };
-        if !feed.admissible(&feed.home) {
+        if !feed.admissible(&feed.home, feed.margins()) {
             return Err(LiveFeedError::Home);
         }
         let first_motion = feed.cue_motion(&first, true);
@@ -201,41 +206,68 @@ impl LiveFeed {
         self.source.describe()
     }
 
-    fn admissible(&self, pose: &[f64; 6]) -> bool {
-        crate::motion::within_margins(
-            &self.platform,
-            &Pose::from_array(*pose),
+    /// The stroke, gap and link margins of `[live]`.
+    fn margins(&self) -> [f64; 3] {
+        [
             self.settings.stroke_margin_m,
             self.settings.gap_margin_m,
             self.settings.min_link_clearance_m,
+        ]
+    }
+
+    fn admissible(&self, pose: &[f64; 6], margins: [f64; 3]) -> bool {
+        crate::motion::within_margins(
+            &self.platform,
+            &Pose::from_array(*pose),
+            margins[0],
+            margins[1],
+            margins[2],
         )
+    }
+
+    /// The largest `s` in [0, 1] (to 1e-3) with home + s `offset` inside `margins`; home
+    /// itself is (checked when the feed starts).
+    fn largest_scale(&self, offset: &Vector6<f64>, margins: [f64; 3]) -> f64 {
+        let at = |s: f64| -> [f64; 6] { (Vector6::from(self.home) + offset * s).into() };
+        if self.admissible(&at(1.0), margins) {
+            return 1.0;
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        while hi - lo > 1e-3 {
+            let mid = 0.5 * (lo + hi);
+            if self.admissible(&at(mid), margins) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
     }
 
     /// One washout step on `a`, scaled into the workspace, with the derivatives of the last
     /// three poses; `first` settles the derivatives (the washout starts at rest).
     fn cue_motion(&mut self, a: &AircraftState, first: bool) -> CockpitMotion {
         let cue = self.washout.step(a);
-        let at =
-            |s: f64| -> [f64; 6] { std::array::from_fn(|i| self.home[i] + s * cue.pose_offset[i]) };
         // The scale follows what the pose needs through a critically damped second-order lag,
         // fast down and slow up: a scale that jumped would make the pose jump (a step of 1 %
-        // at 0.15 m is 1.5 mm in one period, 15 m/s^2). Lagging, it overshoots what the
-        // margins allow for a moment, which is what the margins are for; the plan's own
-        // check of the hard limits still applies.
-        let need = if self.admissible(&at(1.0)) {
-            1.0
-        } else {
-            let (mut lo, mut hi) = (0.0, 1.0);
-            while hi - lo > 1e-4 {
-                let mid = 0.5 * (lo + hi);
-                if self.admissible(&at(mid)) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            lo
-        };
+        // at 0.15 m is 1.5 mm in one period, 15 m/s^2). So that the lag does not fall behind
+        // a cue heading for the edge, the need is also taken where the cue is heading (its
+        // rate held for twice the attack time). Should the lag still fall behind, the scale is
+        // cut at once to what half the margins allow, so the margins are never used up.
+        let offset = Vector6::from(cue.pose_offset);
+        if first {
+            self.last_offset = offset;
+        }
+        let lead = 2.0 * self.settings.workspace_attack_s;
+        let heading = offset + (offset - self.last_offset) * (lead / self.period_s);
+        self.last_offset = offset;
+        let margins = self.margins();
+        let need = self
+            .largest_scale(&offset, margins)
+            .min(self.largest_scale(&heading, margins));
+        if first {
+            self.scale = need;
+        }
         let tau = if need < self.scale {
             self.settings.workspace_attack_s
         } else {
@@ -248,11 +280,17 @@ impl LiveFeed {
         if self.scale == 1.0 && self.scale_rate > 0.0 {
             self.scale_rate = 0.0;
         }
+        let floor = self.largest_scale(&offset, margins.map(|m| 0.5 * m));
+        if self.scale > floor {
+            self.scale = floor;
+            self.scale_rate = self.scale_rate.min(0.0);
+            self.counts.workspace_cut += 1;
+        }
         if self.scale < 1.0 {
             self.counts.workspace_limited += 1;
             self.counts.min_workspace_scale = self.counts.min_workspace_scale.min(self.scale);
         }
-        let pose = Vector6::from(at(self.scale));
+        let pose = Vector6::from(self.home) + offset * self.scale;
         self.poses = if first {
             [pose; 3]
         } else {

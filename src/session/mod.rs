@@ -7,13 +7,15 @@
 //! [`Supervision::Off`] by name.
 
 mod live;
+mod lookahead;
 mod record;
 
 use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 
-pub use live::{live, LiveOptions, LiveOutcome, LiveReport};
+pub use live::{live, LiveFacts, LiveOptions, LiveOutcome, LiveReport};
+pub use lookahead::{lookahead_study, LookaheadRow, LOOKAHEAD_HEADER};
 pub use record::{record, record_fed, RecordOptions, Recorded};
 
 use crate::backend::ServoBackend;

@@ -50,6 +50,13 @@ pub struct LiveArgs {
     /// Also write the summary as JSON to this file.
     #[arg(long, value_name = "PATH.json")]
     pub summary: Option<PathBuf>,
+    /// The look-ahead trade-off instead of one run: a csv: source run for each M of this list
+    /// and each controller of --controllers, as a table (the README's), on all cores.
+    #[arg(long, value_name = "M,M,...")]
+    pub lookaheads: Option<String>,
+    /// The controllers of --lookaheads.
+    #[arg(long, default_value = "switching,fixed,independent,governed")]
+    pub controllers: String,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
@@ -93,6 +100,34 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     let source = SourceSpec::parse(&args.source)?;
     let config = sources(args)?.resolve()?;
     let platform = args.model.platform(&config)?;
+    if let Some(list) = &args.lookaheads {
+        let SourceSpec::Csv(file) = &source else {
+            anyhow::bail!("--lookaheads needs a csv: source (the same flight for every run)");
+        };
+        let ms = list
+            .split(',')
+            .map(|m| m.trim().parse::<usize>())
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| anyhow::anyhow!("--lookaheads {list}: {e}"))?;
+        let kinds = sp120::controller::ControllerKind::parse_list(
+            &args.controllers,
+            config.controller.fixed_master,
+        )?;
+        let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+        eprintln!(
+            "{} live runs of {file} on {jobs} threads ...",
+            ms.len() * kinds.len()
+        );
+        let rows = session::lookahead_study(&config, &platform, file, &ms, &kinds, jobs, stop)?;
+        println!("{}", session::LOOKAHEAD_HEADER);
+        for r in &rows {
+            println!("{}", r.markdown(config.run.control_period_s));
+        }
+        if let Some(path) = &args.summary {
+            write_atomic(path, serde_json::to_string_pretty(&rows)?.as_bytes())?;
+        }
+        return Ok(());
+    }
     let backend = crate::run::backend_choice(&args.backend, &args.interface, &args.drives)?;
     let controller = match &args.controller {
         Some(c) => Some(sp120::controller::ControllerKind::parse(
@@ -185,10 +220,11 @@ fn print_live(r: &LiveReport) {
         g.spike_limited
     );
     println!(
-        "feed: {} cycles without new data, workspace-limited {} (scale down to {:.3}), {} cues refused, {} extrapolated samples held",
+        "feed: {} cycles without new data, workspace-limited {} (scale down to {:.3}, cut at once {}), {} cues refused, {} extrapolated samples held",
         l.feed.cycles_without_data,
         l.feed.workspace_limited,
         l.feed.min_workspace_scale,
+        l.feed.workspace_cut,
         l.feed.cues_refused,
         l.feed.extrapolation_held
     );
