@@ -1,7 +1,9 @@
-//! The live path's front end, per 10 ms cycle: one FGNetFDM packet parsed and gated, one
-//! washout step, and the inverse kinematics of the pose it gives (what the planner would check
-//! next). The baseline in the same run is the inverse kinematics alone, so the ratios survive
-//! a noisy machine; issue 16's target for the whole live cycle is under 50 us.
+//! The live path, per 10 ms cycle: one FGNetFDM packet parsed and gated, one washout step and
+//! the inverse kinematics of its pose (the front end); and the whole live cycle as `sp120 live`
+//! runs it: the feed (the log's next state through the gate, the washout, the workspace
+//! limiter, the plan's new sample and its extrapolated tail) and the ECAM controller's update
+//! on the grown plan. The baseline in the same run is the inverse kinematics alone, so the
+//! ratios survive a noisy machine; issue 16's target for the whole live cycle is under 50 us.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sp120::config::Config;
@@ -53,5 +55,64 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// The whole live cycle, over the shipped climbing turn (its workspace-limited stretches
+/// included): a fresh feed and controller every 8000 cycles, outside the timing.
+fn live_cycle(c: &mut Criterion) {
+    use sp120::live::source::LogReplay;
+    use sp120::live::LiveFeed;
+    use sp120::motion::FlightLog;
+    use sp120::run::PlanFeed;
+    use std::sync::Arc;
+    let cfg = Config::shipped().expect("config");
+    let platform = Arc::new(Platform::shipped(&cfg.platform).expect("platform"));
+    let log = FlightLog::from_file("builtin:assets/flights/c172_climbing_turn.csv").expect("log");
+    let fresh = || {
+        let (feed, plan) = LiveFeed::start(
+            platform.clone(),
+            &cfg.cueing,
+            &cfg.live,
+            Box::new(LogReplay::new(log.clone())),
+            cfg.run.control_period_s,
+            cfg.controller.window_points,
+        )
+        .expect("feed");
+        let scenario = sp120::scenario::Scenario::with_plan(cfg.clone(), platform.clone(), plan)
+            .expect("scenario");
+        let controller = scenario
+            .controller(scenario.controller)
+            .expect("controller");
+        (feed, scenario, controller)
+    };
+    c.bench_function("live cycle (feed + switching ECAM)", |b| {
+        b.iter_custom(|iters| {
+            let mut total = std::time::Duration::ZERO;
+            let mut done = 0u64;
+            while done < iters {
+                let (mut feed, scenario, mut controller) = fresh();
+                let mut commands = Default::default();
+                let n = (iters - done).min(8000) as usize;
+                let started = std::time::Instant::now();
+                for k in 0..n {
+                    black_box(feed.before_cycle(k, &scenario.plan).expect("feed"));
+                    // The platform on its plan: the measured states are the planned sliders.
+                    let sliders = scenario.plan.read().sliders_at(k);
+                    let states = std::array::from_fn(|i| sp120::axis::AxisState {
+                        position_m: sliders[i],
+                        ..Default::default()
+                    });
+                    black_box(
+                        controller
+                            .update(k, &states, &mut commands)
+                            .expect("update"),
+                    );
+                }
+                total += started.elapsed();
+                done += n as u64;
+            }
+            total
+        })
+    });
+}
+
+criterion_group!(benches, bench, live_cycle);
 criterion_main!(benches);

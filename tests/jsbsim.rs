@@ -8,6 +8,8 @@
 //! package into its venv and sets it). Without it the test says so and passes, except under CI,
 //! where it fails.
 
+mod common;
+
 use std::process::{Command, Stdio};
 
 fn python() -> Option<String> {
@@ -45,8 +47,8 @@ fn jsbsim_flies_a_c172_live_through_the_washout_over_fgnetfdm() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("sp120 live");
-    // The receiver binds at once; the sender flies for longer than the run takes.
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    // The sender starts once the receiver is bound and flies for longer than the run takes.
+    common::wait_bound(port);
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/scripts/flight/jsbsim_fgnetfdm.py"

@@ -1,6 +1,8 @@
 //! Live runs end to end: a flight log against the clock, FGNetFDM and X-Plane packets over UDP
 //! on loopback (with a hostile stream mixed in), and the sources' bad input.
 
+mod common;
+
 use std::net::UdpSocket;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -126,10 +128,10 @@ struct Sent {
     duplicate: u64,
 }
 
-/// Sends `states` as `protocol` packets to `port` at 100 Hz, after a pause that lets the
-/// receiver bind; with `hostile`, a bad packet of each kind every few good ones, and a burst.
+/// Sends `states` as `protocol` packets to `port` at 100 Hz, once the receiver is bound; with
+/// `hostile`, a bad packet of each kind every few good ones, and a burst.
 fn send(protocol: Protocol, port: u16, states: Vec<AircraftState>, hostile: bool) -> Sent {
-    std::thread::sleep(Duration::from_millis(300));
+    common::wait_bound(port);
     let sock = UdpSocket::bind("127.0.0.1:0").expect("sender");
     let to = ("127.0.0.1", port);
     let mut sent = Sent::default();
@@ -252,4 +254,53 @@ fn bad_sources_are_refused_with_what_was_given() {
         text.contains("no accepted aircraft state") && text.contains("0.3"),
         "{text}"
     );
+}
+
+#[test]
+fn readme_lookahead_table_is_these_runs() {
+    let c = Config::shipped().expect("config");
+    let platform = Platform::shipped(&c.platform).expect("platform");
+    let kinds = sp120::controller::ControllerKind::parse_list(
+        "switching,fixed,independent,governed",
+        c.controller.fixed_master,
+    )
+    .unwrap();
+    let rows = session::lookahead_study(
+        &c,
+        &platform,
+        "builtin:assets/flights/c172_takeoff_climb.csv",
+        &[0, 2, 5, 10],
+        &kinds,
+        2,
+        &AtomicBool::new(false),
+    )
+    .expect("study");
+    let expected: Vec<String> = rows
+        .iter()
+        .map(|r| r.markdown(c.run.control_period_s))
+        .collect();
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let marker = "<!-- lookahead: tests/live.rs checks these rows against the runs -->";
+    let start = readme
+        .find(marker)
+        .expect("README.md has the look-ahead marker");
+    let quoted: Vec<String> = readme[start + marker.len()..]
+        .lines()
+        .skip_while(|l| l.trim().is_empty())
+        .take_while(|l| l.starts_with('|'))
+        .skip(2)
+        .map(str::to_string)
+        .collect();
+    assert_eq!(
+        quoted,
+        expected,
+        "README's look-ahead table is stale; these are the rows:\n{}",
+        expected.join("\n")
+    );
+    // What the table says in prose: the delay is M T to within a millisecond.
+    for r in &rows {
+        let mt = r.lookahead_periods as f64 * c.run.control_period_s;
+        assert!((r.transport_delay_s - mt).abs() < 1e-3, "{r:?}");
+    }
 }

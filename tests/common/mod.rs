@@ -188,3 +188,25 @@ pub fn short_recording(bin: &str, out: &std::path::Path, seconds: f64) {
         String::from_utf8_lossy(&run.stderr)
     );
 }
+
+/// Waits until something has bound UDP `port` on this machine (Linux's socket table), so that
+/// a test's sender sends nothing before its receiver exists, however loaded the machine is.
+pub fn wait_bound(port: u16) {
+    let needle = format!(":{port:04X}");
+    for _ in 0..1000 {
+        let bound = ["/proc/net/udp", "/proc/net/udp6"].iter().any(|f| {
+            std::fs::read_to_string(f).is_ok_and(|t| {
+                t.lines().skip(1).any(|l| {
+                    l.split_whitespace()
+                        .nth(1)
+                        .is_some_and(|a| a.ends_with(&needle))
+                })
+            })
+        });
+        if bound {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("nothing bound UDP port {port} within 10 s");
+}
