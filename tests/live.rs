@@ -184,6 +184,10 @@ fn send(protocol: Protocol, port: u16, states: Vec<AircraftState>, hostile: bool
                 sock.send_to(&good, to).expect("send");
             }
             sent.duplicate += 1000;
+            // The socket's buffer overflows and the kernel drops what does not fit; a pause
+            // lets the receiver empty it, so that what follows is not dropped with the flood
+            // (on a loaded machine a receiver may not get to it within one period).
+            std::thread::sleep(Duration::from_millis(100));
         }
     }
     sent
@@ -303,4 +307,65 @@ fn readme_lookahead_table_is_these_runs() {
         let mt = r.lookahead_periods as f64 * c.run.control_period_s;
         assert!((r.transport_delay_s - mt).abs() < 1e-3, "{r:?}");
     }
+}
+
+#[test]
+fn a_recorded_live_run_holds_the_cues_and_the_counts() {
+    let dir = std::env::temp_dir().join(format!("sp120-live-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("live.rrd");
+    let c = config("[run]\nduration_s = 3.0\n");
+    let platform = Platform::shipped(&c.platform).expect("platform");
+    let options = LiveOptions {
+        source: SourceSpec::Csv(FLIGHT.into()),
+        controller: None,
+        backend: BackendChoice::Plant,
+        realtime: false,
+    };
+    let record = session::RecordOptions {
+        sinks: sp120::recording::SinkOptions {
+            file: Some(file.clone()),
+            ..Default::default()
+        },
+        recorder: Default::default(),
+    };
+    let out = session::live(
+        c,
+        platform,
+        &options,
+        Some(&record),
+        &mut sp120::run::NoObserver,
+        &mut |_| {},
+        &AtomicBool::new(false),
+    )
+    .expect("live");
+    let r = out.report.expect("report");
+    let rec = out.recording.expect("recording");
+    assert_eq!(rec.file.as_ref().map(|f| &f.0), Some(&file));
+    let summary = sp120::recording::summarize(&file).expect("readable");
+    use sp120::recording::schema as path;
+    for entity in [
+        path::CUES_SPECIFIC_FORCE_DEMANDED,
+        path::CUES_SPECIFIC_FORCE_DELIVERED,
+        path::CUES_OMEGA_DEMANDED,
+        path::CUES_OMEGA_DELIVERED,
+        path::CUES_AIRCRAFT_ATTITUDE,
+        path::CUES_TILT,
+        path::CUES_POSE_ARRIVED,
+    ] {
+        assert!(summary.entities.contains_key(entity), "{entity} missing");
+    }
+    let counts: Vec<&String> = summary
+        .texts
+        .iter()
+        .filter(|(e, _)| e == path::EVENTS_LIVE)
+        .map(|(_, t)| t)
+        .collect();
+    assert_eq!(counts.len(), 1, "{:?}", summary.texts);
+    assert!(
+        counts[0].contains(&format!("\"accepted\":{}", r.live.gate.accepted)),
+        "{}",
+        counts[0]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -10,14 +10,23 @@ use super::RecordingError;
 use crate::live::cues::{delivered, CueTrace};
 use crate::pose::Pose;
 
-/// Logs `trace` and the cues delivered by the `actual` poses of the same cycles.
+/// Logs `trace` and the cues delivered by the `actual` poses of the same cycles, and `counts`
+/// (what the gate and the feed counted) as an event at the last cycle.
 pub fn log(
     rec: &RecordingStream,
     trace: &CueTrace,
     actual: &[Pose],
     period_s: f64,
+    counts: &str,
 ) -> Result<(), RecordingError> {
     let n = trace.samples.len().min(actual.len());
+    let last = n.saturating_sub(1);
+    rec.set_time_sequence(path::TIMELINE_CYCLE, last as i64);
+    rec.set_duration_secs(path::TIMELINE_SIM_TIME, last as f64 * period_s);
+    rec.log(
+        path::EVENTS_LIVE,
+        &rerun::TextLog::new(counts).with_level(rerun::TextLogLevel::INFO),
+    )?;
     if n < 3 {
         return Ok(());
     }

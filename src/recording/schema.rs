@@ -127,6 +127,8 @@ pub const EVENTS: &str = "events";
 pub const EVENTS_SWITCHES: &str = "events/switches";
 /// One entry per time-index fallback (WARN) or several-roots choice (DEBUG).
 pub const EVENTS_FALLBACKS: &str = "events/fallbacks";
+/// A live run's gate and feed counts, once at its end (INFO).
+pub const EVENTS_LIVE: &str = "events/live";
 /// Drive faults, limit switches, run errors and early stops (ERROR / WARN).
 pub const EVENTS_FAULTS: &str = "events/faults";
 
@@ -203,6 +205,7 @@ pub const TABLE: &[SchemaEntry] = &[
     e(EVENTS_SWITCHES, "TextLog", "event", "-"),
     e(EVENTS_FALLBACKS, "TextLog", "event", "-"),
     e(EVENTS_FAULTS, "TextLog", "event", "-"),
+    e(EVENTS_LIVE, "TextLog", "live runs", "-"),
 ];
 
 const fn e(

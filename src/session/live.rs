@@ -175,11 +175,19 @@ pub fn live(
         }
         Some(rec) => {
             let mut after = |stream: &rerun::RecordingStream| {
+                let feed = feed.borrow();
+                let counts = format!(
+                    "live source {}: gate {}; feed {}",
+                    feed.source_name(),
+                    serde_json::to_string(&feed.gate_counts()).unwrap_or_default(),
+                    serde_json::to_string(&feed.counts).unwrap_or_default()
+                );
                 crate::recording::cues::log(
                     stream,
-                    &feed.borrow().trace,
+                    &feed.trace,
                     &delivered.borrow().poses,
                     period_s,
+                    &counts,
                 )
             };
             let recorded = record_fed(
