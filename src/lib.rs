@@ -62,6 +62,7 @@ pub mod kinematics;
 pub mod live;
 pub mod loads;
 pub mod motion;
+pub mod omct;
 pub mod plan;
 pub mod plant;
 pub mod platform;

@@ -262,6 +262,9 @@ pub enum BackendChoice {
     Plant,
     /// In-process emulated CiA 402 drives, at rest at the platform's home pose.
     Emulated(crate::backend::drives::DriveDescription),
+    /// Sliders exactly where commanded ([`crate::backend::ideal::IdealBackend`]), at rest at
+    /// the plan's first pose.
+    Ideal,
     /// CiA 402 drives on the EtherCAT bus at this interface.
     #[cfg(feature = "ethercat")]
     Ethercat {
@@ -281,6 +284,11 @@ impl Scenario {
         let t = self.config.run.control_period_s;
         Ok(match choice {
             BackendChoice::Plant => self.backend()?,
+            BackendChoice::Ideal => Box::new(crate::backend::ideal::IdealBackend::new(
+                &self.platform,
+                t,
+                self.plan.read().sliders_at(0).into(),
+            )),
             BackendChoice::Emulated(d) => Box::new(crate::backend::emulated::emulated_drives(
                 &self.platform,
                 d.clone(),

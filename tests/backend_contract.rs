@@ -3,11 +3,11 @@
 
 mod common;
 
-use common::ideal::IdealBackend;
 use common::shipped;
 use sp120::axis::{AxisCommand, AxisCommands};
 use sp120::backend::drives::DriveDescription;
 use sp120::backend::emulated::emulated_drives;
+use sp120::backend::ideal::IdealBackend;
 use sp120::backend::{BackendError, Lifecycle, ServoBackend};
 use sp120::config::Config;
 use sp120::kinematics::inverse;

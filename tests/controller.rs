@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::ideal::IdealBackend;
+use sp120::backend::ideal::IdealBackend;
 use sp120::config::Config;
 use sp120::controller::ControllerKind;
 use sp120::kinematics::SliderVector;

@@ -25,7 +25,6 @@ fn config(extra: &str) -> Config {
 fn live(config: Config, source: SourceSpec, realtime: bool) -> Result<LiveReport, SessionError> {
     let platform = Platform::shipped(&config.platform).expect("platform");
     let options = LiveOptions {
-        source,
         controller: None,
         backend: BackendChoice::Plant,
         realtime,
@@ -33,6 +32,7 @@ fn live(config: Config, source: SourceSpec, realtime: bool) -> Result<LiveReport
     let out = session::live(
         config,
         platform,
+        &source,
         &options,
         None,
         &mut sp120::run::NoObserver,
@@ -317,7 +317,6 @@ fn a_recorded_live_run_holds_the_cues_and_the_counts() {
     let c = config("[run]\nduration_s = 3.0\n");
     let platform = Platform::shipped(&c.platform).expect("platform");
     let options = LiveOptions {
-        source: SourceSpec::Csv(FLIGHT.into()),
         controller: None,
         backend: BackendChoice::Plant,
         realtime: false,
@@ -332,6 +331,7 @@ fn a_recorded_live_run_holds_the_cues_and_the_counts() {
     let out = session::live(
         c,
         platform,
+        &SourceSpec::Csv(FLIGHT.into()),
         &options,
         Some(&record),
         &mut sp120::run::NoObserver,

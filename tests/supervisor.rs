@@ -7,11 +7,11 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::atomic::AtomicBool;
 
-use common::ideal::IdealBackend;
 use common::{shipped, Rng};
 use sp120::axis::{AxisCommand, AxisCommands, AxisStates};
 use sp120::backend::drives::DriveDescription;
 use sp120::backend::emulated::{emulated_drives, EmulatedDrives};
+use sp120::backend::ideal::IdealBackend;
 use sp120::backend::{BackendError, Lifecycle, ServoBackend};
 use sp120::cia402::{DriveState, InjectedFault};
 use sp120::kinematics::inverse;

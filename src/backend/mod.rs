@@ -14,6 +14,7 @@ pub mod drives;
 pub mod emulated;
 #[cfg(feature = "ethercat")]
 pub mod ethercat;
+pub mod ideal;
 mod lifecycle;
 
 pub use lifecycle::{Lifecycle, LifecycleMachine};

@@ -8,7 +8,7 @@
 //! rotation over two periods, and the specific force `R^T (a + (0, 0, g))`, gravity included,
 //! so that a tilt is felt as the surge or sway it stands for.
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::cueing::{AircraftState, Cue, G};
@@ -69,7 +69,9 @@ impl RunObserver for DeliveredTrace {
 }
 
 /// The delivered specific force (cockpit frame, m/s^2) and rotation rate (cockpit frame,
-/// rad/s) at each inner sample `1..n-1` of `poses`, by central differences.
+/// rad/s) at each inner sample `1..n-1` of `poses`, by central differences. For a sinusoid
+/// at w their own responses are known: [`rate_difference_gain`] and
+/// [`acceleration_difference_gain`].
 pub fn delivered(poses: &[Pose], period_s: f64) -> Vec<([f64; 3], [f64; 3])> {
     let rot = |p: &Pose| p.angles.rotation();
     (1..poses.len().saturating_sub(1))
@@ -79,12 +81,37 @@ pub fn delivered(poses: &[Pose], period_s: f64) -> Vec<([f64; 3], [f64; 3])> {
                 (c.position_base - 2.0 * b.position_base + a.position_base) / (period_s * period_s);
             let r = rot(b);
             let f = r.transpose() * (acc + Vector3::new(0.0, 0.0, G));
-            let rel = Rotation3::from_matrix_unchecked(rot(c) * rot(a).transpose());
+            // Through a quaternion: the angle of a rotation matrix read from its trace is NaN
+            // when rounding puts the trace a hair past 3 (no rotation at all).
+            let rel = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                rot(c) * rot(a).transpose(),
+            ));
             let w_base = rel.scaled_axis() / (2.0 * period_s);
             let w = r.transpose() * w_base;
             ([f.x, f.y, f.z], [w.x, w.y, w.z])
         })
         .collect()
+}
+
+/// The gain of the rate's central difference over two periods at `w`: `sin(w T) / (w T)`.
+pub fn rate_difference_gain(w: f64, period_s: f64) -> f64 {
+    let x = w * period_s;
+    if x == 0.0 {
+        1.0
+    } else {
+        x.sin() / x
+    }
+}
+
+/// The gain of the acceleration's central second difference at `w`:
+/// `(sin(w T / 2) / (w T / 2))^2`.
+pub fn acceleration_difference_gain(w: f64, period_s: f64) -> f64 {
+    let x = 0.5 * w * period_s;
+    if x == 0.0 {
+        1.0
+    } else {
+        (x.sin() / x).powi(2)
+    }
 }
 
 /// One channel's comparison.

@@ -15,19 +15,20 @@ use crate::controller::ControllerKind;
 use crate::cueing::GateCounts;
 use crate::live::cues::{evaluate, CueThresholds};
 use crate::live::feed::Silence;
-use crate::live::{DeliveredTrace, FeedCounts, LiveFeed, PilotCues, SourceSpec};
+use crate::live::{
+    AircraftSource, CueTrace, DeliveredTrace, FeedCounts, LiveFeed, PilotCues, SourceSpec,
+};
 use crate::plan::SharedPlan;
 use crate::platform::Platform;
+use crate::pose::Pose;
 use crate::recording::ServeOptions;
 use crate::run::{CycleFrame, FeedStep, ObserverError, Observers, Pacer, PlanFeed, RunObserver};
 use crate::scenario::{BackendChoice, Scenario};
 use crate::session::Supervision;
 
-/// What to run live.
+/// How to run live.
 #[derive(Debug, Clone)]
 pub struct LiveOptions {
-    /// Where the aircraft states come from.
-    pub source: SourceSpec,
     /// The controller (default: the config's).
     pub controller: Option<ControllerKind>,
     /// The backend.
@@ -68,12 +69,17 @@ pub struct LiveReport {
     pub live: LiveFacts,
 }
 
-/// What a live run leaves: its report, and the recording's outcome when there is one.
+/// What a live run leaves: its report, the recording's outcome when there is one, and the
+/// cycle-by-cycle demand and delivery the report's metrics came from.
 pub struct LiveOutcome {
     /// The report, or why the run failed.
     pub report: Result<LiveReport, SessionError>,
     /// The recording, when one was asked for (its report taken out into the one above).
     pub recording: Option<Recorded<()>>,
+    /// What the pilot was asked to feel, per cycle.
+    pub trace: CueTrace,
+    /// The cockpit's actual pose, per cycle.
+    pub delivered: Vec<Pose>,
 }
 
 struct Feed<'a>(&'a RefCell<LiveFeed>);
@@ -92,13 +98,33 @@ impl RunObserver for Delivered<'_> {
     }
 }
 
-/// Runs `options` live: opens the source, waits for its first state, builds the scenario on
+/// Runs `source` live: opens it, waits for its first state, builds the scenario on
 /// `config` around the feed's plan, and runs until the source ends, falls silent, or `stop`
 /// is set. With `record`, the run is recorded as `session::record` records one, with the
 /// cues added.
+#[allow(clippy::too_many_arguments)]
 pub fn live(
     config: Config,
     platform: Platform,
+    source: &SourceSpec,
+    options: &LiveOptions,
+    record: Option<&RecordOptions>,
+    observer: &mut dyn RunObserver,
+    on_serving: &mut dyn FnMut(&ServeOptions),
+    stop: &AtomicBool,
+) -> Result<LiveOutcome, SessionError> {
+    let source = source.open().map_err(crate::live::LiveFeedError::from)?;
+    live_from(
+        config, platform, source, options, record, observer, on_serving, stop,
+    )
+}
+
+/// [`live`] on a source made by the caller (a synthetic one: the objective motion tests').
+#[allow(clippy::too_many_arguments)]
+pub fn live_from(
+    config: Config,
+    platform: Platform,
+    source: Box<dyn AircraftSource>,
     options: &LiveOptions,
     record: Option<&RecordOptions>,
     observer: &mut dyn RunObserver,
@@ -107,10 +133,6 @@ pub fn live(
 ) -> Result<LiveOutcome, SessionError> {
     let platform = Arc::new(platform);
     let period_s = config.run.control_period_s;
-    let source = options
-        .source
-        .open()
-        .map_err(crate::live::LiveFeedError::from)?;
     let (feed, plan) = LiveFeed::start(
         platform.clone(),
         &config.cueing,
@@ -165,12 +187,15 @@ pub fn live(
         None => {
             let run = run_fed(&scenario, &request, &mut fed, &mut all, stop);
             drop(all);
+            let report = run.map(|run| LiveReport {
+                run,
+                live: facts(&pacer),
+            });
             Ok(LiveOutcome {
-                report: run.map(|run| LiveReport {
-                    run,
-                    live: facts(&pacer),
-                }),
+                report,
                 recording: None,
+                trace: std::mem::take(&mut feed.borrow_mut().trace),
+                delivered: std::mem::take(&mut delivered.borrow_mut().poses),
             })
         }
         Some(rec) => {
@@ -202,6 +227,8 @@ pub fn live(
             Ok(LiveOutcome {
                 report,
                 recording: Some(recorded),
+                trace: std::mem::take(&mut feed.borrow_mut().trace),
+                delivered: std::mem::take(&mut delivered.borrow_mut().poses),
             })
         }
     }

@@ -114,7 +114,6 @@ fn one(
     let mut config = config.clone();
     config.live.lookahead_periods = m;
     let options = LiveOptions {
-        source: SourceSpec::Csv(file.into()),
         controller: Some(kind),
         backend: BackendChoice::Plant,
         realtime: false,
@@ -122,6 +121,7 @@ fn one(
     let out = live(
         config,
         platform.clone(),
+        &SourceSpec::Csv(file.into()),
         &options,
         None,
         &mut crate::run::NoObserver,

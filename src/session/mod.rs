@@ -14,7 +14,7 @@ use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 
-pub use live::{live, LiveFacts, LiveOptions, LiveOutcome, LiveReport};
+pub use live::{live, live_from, LiveFacts, LiveOptions, LiveOutcome, LiveReport};
 pub use lookahead::{lookahead_study, LookaheadRow, LOOKAHEAD_HEADER};
 pub use record::{record, record_fed, RecordOptions, Recorded};
 

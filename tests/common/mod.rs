@@ -86,8 +86,6 @@ pub fn shipped() -> (Config, Platform) {
     (config, platform)
 }
 
-pub mod ideal;
-
 /// Runs `kind` on the scenario's own plant with no observer, to the end of the plan, without
 /// the supervisor: these tests measure the controller and the plant alone.
 pub fn run_summary(

@@ -141,7 +141,6 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
         eprintln!("waiting for {} ...", args.source);
     }
     let options = LiveOptions {
-        source,
         controller,
         backend,
         realtime,
@@ -158,6 +157,7 @@ pub fn run(args: &LiveArgs) -> anyhow::Result<()> {
     let outcome = session::live(
         config,
         platform,
+        &source,
         &options,
         record.as_ref(),
         &mut progress,

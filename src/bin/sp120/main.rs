@@ -6,6 +6,7 @@ mod config;
 mod drives;
 mod kin;
 mod live;
+mod omct;
 mod record;
 mod regress;
 mod robust;
@@ -35,6 +36,8 @@ enum Command {
     Run(run::RunArgs),
     /// Drive the platform live from a flight model (UDP) or a flight log, through the washout.
     Live(live::LiveArgs),
+    /// The Objective Motion Cueing Test (ICAO 9625) on the whole chain: gain and phase at G.
+    Omct(omct::OmctArgs),
     /// Run every controller on one scenario: the paper's Table 3, the rate study, a report.
     Compare(compare::CompareArgs),
     /// Rerun a baseline's scenario; fail when an RMS attitude error rose past the tolerance.
@@ -74,6 +77,7 @@ fn main() -> std::process::ExitCode {
         Command::Fk(args) => kin::run_fk(&args),
         Command::Run(args) => run::run(&args),
         Command::Live(args) => live::run(&args),
+        Command::Omct(args) => omct::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Regress(args) => regress::run(&args),
         Command::Robust(args) => match robust::run(&args) {

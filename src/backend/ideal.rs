@@ -1,8 +1,11 @@
-//! An ideal backend for tests: each slider is exactly where it was last commanded.
+//! The ideal backend: each slider is exactly where it was last commanded. It separates what
+//! the cueing and the controller ask for from what a servo makes of it: the objective motion
+//! tests prove their estimator on it (`sp120 omct --backend ideal`), and the loop's own tests
+//! use it.
 
-use sp120::axis::{AxisCommands, AxisState, AxisStates};
-use sp120::backend::{check_commands, BackendError, Lifecycle, LifecycleMachine, ServoBackend};
-use sp120::platform::{Platform, AXES};
+use super::{check_commands, BackendError, Lifecycle, LifecycleMachine, ServoBackend};
+use crate::axis::{AxisCommands, AxisState, AxisStates};
+use crate::platform::{Platform, AXES};
 
 /// Positions follow commands with no dynamics; velocity is the commanded step over the period.
 pub struct IdealBackend {

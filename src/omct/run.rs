@@ -1,0 +1,241 @@
+//! Running the tests: one live run per test and frequency, fed by a sinusoidal aircraft, on
+//! all cores; the rows in test-major order whatever the threads did.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use super::fit::fit;
+use super::{OmctPoint, OmctTest, Output};
+use crate::config::Config;
+use crate::controller::ControllerKind;
+use crate::cueing::Gate;
+use crate::live::cues::delivered;
+use crate::live::source::{AircraftSource, Poll, SourceError};
+use crate::platform::Platform;
+use crate::scenario::BackendChoice;
+use crate::session::{live_from, LiveOptions, SessionError};
+
+/// Errors of an OMCT.
+#[derive(Debug, thiserror::Error)]
+pub enum OmctError {
+    /// A run failed.
+    #[error("OMCT {test} at {omega_rad_s} rad/s")]
+    Run {
+        /// The test.
+        test: &'static str,
+        /// The frequency.
+        omega_rad_s: f64,
+        /// Why.
+        source: Box<SessionError>,
+    },
+    /// A run delivered too little to fit.
+    #[error("OMCT {test} at {omega_rad_s} rad/s: the run gave too few cycles to fit")]
+    Short {
+        /// The test.
+        test: &'static str,
+        /// The frequency.
+        omega_rad_s: f64,
+    },
+    /// A frequency is not positive.
+    #[error("OMCT frequency {0} rad/s must be > 0")]
+    Frequency(f64),
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct OmctOptions {
+    /// The tests.
+    pub tests: Vec<OmctTest>,
+    /// The frequencies (rad/s).
+    pub frequencies_rad_s: Vec<f64>,
+    /// The controller (default: the config's).
+    pub controller: Option<ControllerKind>,
+    /// The backend.
+    pub backend: BackendChoice,
+    /// Threads.
+    pub jobs: usize,
+}
+
+/// The aircraft of one test: its state at each cycle's time, until `end_s`.
+struct Sine {
+    test: OmctTest,
+    w: f64,
+    period_s: f64,
+    end_s: f64,
+    next: usize,
+}
+
+impl AircraftSource for Sine {
+    fn poll(&mut self, cycle_s: f64, gate: &mut Gate) -> Result<Poll, SourceError> {
+        let mut latest = None;
+        loop {
+            let t = self.next as f64 * self.period_s;
+            if t > cycle_s + 1e-9 || t > self.end_s {
+                break;
+            }
+            latest = gate.state(self.test.aircraft_state(self.w, t)).or(latest);
+            self.next += 1;
+        }
+        Ok(Poll {
+            latest,
+            now_s: cycle_s,
+        })
+    }
+
+    fn finished(&self) -> bool {
+        self.next as f64 * self.period_s > self.end_s
+    }
+
+    fn describe(&self) -> String {
+        format!("OMCT {} at {} rad/s", self.test.name(), self.w)
+    }
+}
+
+/// How long a run settles before it is measured (s): ten of the washout's slowest time
+/// constants, so that the start's transient has decayed below the smallest gains measured.
+pub fn settle_s(config: &Config) -> f64 {
+    let c = &config.cueing;
+    let mut slowest = c
+        .translation_hp_rad_s
+        .min(c.rotation_hp_rad_s)
+        .min(c.tilt_lp_rad_s);
+    if c.translation_hp_break_rad_s > 0.0 {
+        slowest = slowest.min(c.translation_hp_break_rad_s);
+    }
+    10.0 / slowest
+}
+
+/// How long a run at `w` measures (s): whole periods, at least two and at least 10 s.
+pub fn measure_s(w: f64) -> f64 {
+    let period = std::f64::consts::TAU / w;
+    (10.0 / period).ceil().max(2.0) * period
+}
+
+/// Runs `options` on `config` and `platform`; `done` is called after each run (a progress bar).
+pub fn run_omct(
+    config: &Config,
+    platform: &Platform,
+    options: &OmctOptions,
+    done: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+) -> Result<Vec<OmctPoint>, OmctError> {
+    if let Some(&w) = options
+        .frequencies_rad_s
+        .iter()
+        .find(|w| !(**w > 0.0 && w.is_finite()))
+    {
+        return Err(OmctError::Frequency(w));
+    }
+    let cases: Vec<(OmctTest, f64)> = options
+        .tests
+        .iter()
+        .flat_map(|&t| options.frequencies_rad_s.iter().map(move |&w| (t, w)))
+        .collect();
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<OmctPoint, OmctError>>>> =
+        Mutex::new((0..cases.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..options.jobs.clamp(1, cases.len().max(1)) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&(test, w)) = cases.get(i) else {
+                    break;
+                };
+                let r = one(config, platform, options, test, w, stop);
+                results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
+                done();
+            });
+        }
+    });
+    results
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+fn one(
+    config: &Config,
+    platform: &Platform,
+    options: &OmctOptions,
+    test: OmctTest,
+    w: f64,
+    stop: &AtomicBool,
+) -> Result<OmctPoint, OmctError> {
+    let period = config.run.control_period_s;
+    let settle = settle_s(config);
+    let end = settle + measure_s(w);
+    let mut config = config.clone();
+    config.run.duration_s = end;
+    config.run.name = format!("omct {} {w}", test.name());
+    let source = Sine {
+        test,
+        w,
+        period_s: period,
+        end_s: end + 1.0,
+        next: 0,
+    };
+    let live = LiveOptions {
+        controller: options.controller,
+        backend: options.backend.clone(),
+        realtime: false,
+    };
+    let err = |e: SessionError| OmctError::Run {
+        test: test.name(),
+        omega_rad_s: w,
+        source: Box::new(e),
+    };
+    let out = live_from(
+        config.clone(),
+        platform.clone(),
+        Box::new(source),
+        &live,
+        None,
+        &mut crate::run::NoObserver,
+        &mut |_| {},
+        stop,
+    )
+    .map_err(err)?;
+    out.report.map_err(err)?;
+    let poses = &out.delivered;
+    let home = platform.cockpit.home.to_array();
+    let got = delivered(poses, period);
+    // Cycle k is time k T; `got[j]` is cycle j + 1.
+    let first = (settle / period).ceil() as usize;
+    let mut u = Vec::new();
+    let mut y = Vec::new();
+    for k in first.max(1)..poses.len().saturating_sub(1) {
+        let t = k as f64 * period;
+        let (f, rate) = got[k - 1];
+        let value = match test.output() {
+            Output::Rate(a) => rate[a],
+            Output::Force(a) => f[a],
+            Output::Angle(a) => poses[k].to_array()[3 + a] - home[3 + a],
+        };
+        u.push((t, test.input_at(w, t)));
+        y.push((t, value));
+    }
+    let short = || OmctError::Short {
+        test: test.name(),
+        omega_rad_s: w,
+    };
+    let (fu, fy) = (fit(w, &u).ok_or_else(short)?, fit(w, &y).ok_or_else(short)?);
+    // The central differences that turn poses into rates and specific forces have a known
+    // response of their own at w (under 0.5 % at 15.85 rad/s and 100 Hz): divided out, so the
+    // gain is the chain's.
+    let differencing = match test.output() {
+        Output::Rate(_) => crate::live::cues::rate_difference_gain(w, period),
+        Output::Force(_) => crate::live::cues::acceleration_difference_gain(w, period),
+        Output::Angle(_) => 1.0,
+    };
+    let h = fy.amplitude / fu.amplitude / differencing;
+    Ok(OmctPoint {
+        test,
+        omega_rad_s: w,
+        amplitude: test.amplitude(w),
+        gain: h.norm(),
+        phase_deg: h.arg().to_degrees(),
+        residual: fy.residual,
+    })
+}

@@ -1,0 +1,121 @@
+//! The Objective Motion Cueing Test: its estimator proven on an ideal backend against the
+//! washout's own transfer functions, and the whole chain on the rapier plant.
+
+use std::sync::atomic::AtomicBool;
+
+use sp120::config::Config;
+use sp120::controller::ControllerKind;
+use sp120::omct::{self, expected::direct_response, OmctOptions, TESTS};
+use sp120::platform::Platform;
+use sp120::scenario::BackendChoice;
+
+fn run(config: &Config, options: &OmctOptions) -> Vec<sp120::omct::OmctPoint> {
+    let platform = Platform::shipped(&config.platform).expect("platform");
+    omct::run_omct(config, &platform, options, &|| {}, &AtomicBool::new(false)).expect("omct")
+}
+
+#[test]
+fn on_an_ideal_backend_the_direct_tests_are_the_washouts_own_response() {
+    // The cueing filters alone: sliders exactly where commanded, each axis on its plan by
+    // wall-clock time (no ECAM index between the cue and the platform).
+    let c = Config::shipped().unwrap();
+    let options = OmctOptions {
+        tests: TESTS[..6].to_vec(),
+        frequencies_rad_s: omct::FREQUENCIES_RAD_S.to_vec(),
+        controller: Some(ControllerKind::Independent),
+        backend: BackendChoice::Ideal,
+        jobs: 2,
+    };
+    let points = run(&c, &options);
+    assert_eq!(points.len(), 72);
+    let mut worst = (0.0f64, 0.0f64);
+    for p in &points {
+        let h = direct_response(
+            p.test,
+            &c.cueing,
+            p.omega_rad_s,
+            c.run.control_period_s,
+            c.live.lookahead_periods,
+        )
+        .unwrap();
+        let gain_err = p.gain / h.norm() - 1.0;
+        let mut phase_err = p.phase_deg - h.arg().to_degrees();
+        phase_err -= 360.0 * (phase_err / 360.0).round();
+        worst = (worst.0.max(gain_err.abs()), worst.1.max(phase_err.abs()));
+        assert!(
+            gain_err.abs() < 0.01 && phase_err.abs() < 1.0,
+            "{} at {} rad/s: gain {} against {} ({:+.2} %), phase {:.2} against {:.2} deg",
+            p.test.name(),
+            p.omega_rad_s,
+            p.gain,
+            h.norm(),
+            100.0 * gain_err,
+            p.phase_deg,
+            h.arg().to_degrees()
+        );
+    }
+    eprintln!(
+        "ideal backend: worst gain error {:.3} %, worst phase error {:.3} deg over 72 points",
+        100.0 * worst.0,
+        worst.1
+    );
+}
+
+#[test]
+fn the_omct_baseline_holds_and_a_moved_point_is_named() {
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/baselines/omct.json"
+    ));
+    let baseline = omct::baseline::OmctBaseline::read(path).expect("baseline");
+    let config = baseline.config(path).expect("its config");
+    let (tests, frequencies_rad_s) = baseline.cases();
+    let options = OmctOptions {
+        tests,
+        frequencies_rad_s,
+        controller: Some(ControllerKind::parse(&baseline.controller, 1).unwrap()),
+        backend: BackendChoice::Plant,
+        jobs: 2,
+    };
+    assert_eq!(baseline.backend, "plant");
+    let now = run(&config, &options);
+    let moved = baseline.compare(&now);
+    assert!(moved.is_empty(), "{moved:?}");
+    // The same rerun against a baseline whose surge gain at 1.585 rad/s was 5 % higher.
+    let mut tampered = baseline.clone();
+    let p = tampered
+        .points
+        .iter_mut()
+        .find(|p| p.test == omct::OmctTest::Surge && p.omega_rad_s == 1.585)
+        .expect("surge at 1.585 rad/s in the baseline");
+    p.gain *= 1.05;
+    let moved = tampered.compare(&now);
+    assert_eq!(moved.len(), 1, "{moved:?}");
+    assert!(moved[0].what.starts_with("gain"), "{:?}", moved[0]);
+}
+
+#[test]
+fn a_baseline_that_checks_nothing_is_refused() {
+    let dir = std::env::temp_dir().join(format!("sp120-omct-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("empty.json");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/baselines/omct.json"
+    ))
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["points"] = serde_json::json!([]);
+    std::fs::write(&path, v.to_string()).unwrap();
+    let e = omct::baseline::OmctBaseline::read(&path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no points") && e.contains("empty.json"), "{e}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args(["omct", "--baseline"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
