@@ -69,3 +69,38 @@ pub fn direct_response(
     };
     Some(r * delay)
 }
+
+/// How far the chain departs from the washout's own response over the direct tests of
+/// `points`: the RMS of `gain / TF - 1` (a fraction) and the mean of `phase - TF phase` (deg)
+/// at the frequencies from 6 rad/s up, where a platform's lag shows; `None` without direct
+/// points.
+pub fn chain_deviation(
+    points: &[super::OmctPoint],
+    cueing: &CueingSettings,
+    period_s: f64,
+    lookahead: usize,
+) -> Option<(f64, f64)> {
+    let mut sq = 0.0;
+    let mut n = 0usize;
+    let mut lag = 0.0;
+    let mut m = 0usize;
+    for p in points {
+        let Some(h) = direct_response(p.test, cueing, p.omega_rad_s, period_s, lookahead) else {
+            continue;
+        };
+        sq += (p.gain / h.norm() - 1.0).powi(2);
+        n += 1;
+        if p.omega_rad_s >= 6.0 {
+            let mut d = p.phase_deg - h.arg().to_degrees();
+            d -= 360.0 * (d / 360.0).round();
+            lag += d;
+            m += 1;
+        }
+    }
+    (n > 0).then(|| {
+        (
+            (sq / n as f64).sqrt(),
+            if m > 0 { lag / m as f64 } else { 0.0 },
+        )
+    })
+}

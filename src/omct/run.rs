@@ -1,8 +1,7 @@
 //! Running the tests: one live run per test and frequency, fed by a sinusoidal aircraft, on
 //! all cores; the rows in test-major order whatever the threads did.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::AtomicBool;
 
 use super::fit::fit;
 use super::{OmctPoint, OmctTest, Output};
@@ -131,28 +130,13 @@ pub fn run_omct(
         .iter()
         .flat_map(|&t| options.frequencies_rad_s.iter().map(move |&w| (t, w)))
         .collect();
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<OmctPoint, OmctError>>>> =
-        Mutex::new((0..cases.len()).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..options.jobs.clamp(1, cases.len().max(1)) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&(test, w)) = cases.get(i) else {
-                    break;
-                };
-                let r = one(config, platform, options, test, w, stop);
-                results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
-                done();
-            });
-        }
-    });
-    results
-        .into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .into_iter()
-        .flatten()
-        .collect()
+    crate::par::map_ordered(&cases, options.jobs, |&(test, w)| {
+        let r = one(config, platform, options, test, w, stop);
+        done();
+        r
+    })
+    .into_iter()
+    .collect()
 }
 
 fn one(

@@ -1,8 +1,7 @@
 //! The look-ahead trade-off of a live run: the same flight log run live for each look-ahead M
 //! and each controller, with the transport delay and the errors that M buys.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 
@@ -81,26 +80,11 @@ pub fn lookahead_study(
         .iter()
         .flat_map(|&m| controllers.iter().map(move |&c| (m, c)))
         .collect();
-    let next = AtomicUsize::new(0);
-    let rows: Mutex<Vec<Option<Result<LookaheadRow, SessionError>>>> =
-        Mutex::new((0..cases.len()).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs.clamp(1, cases.len().max(1)) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&(m, kind)) = cases.get(i) else {
-                    break;
-                };
-                let row = one(config, platform, file, m, kind, stop);
-                rows.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(row);
-            });
-        }
-    });
-    rows.into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .into_iter()
-        .flatten()
-        .collect()
+    crate::par::map_ordered(&cases, jobs, |&(m, kind)| {
+        one(config, platform, file, m, kind, stop)
+    })
+    .into_iter()
+    .collect()
 }
 
 fn one(

@@ -6,6 +6,7 @@ mod config;
 mod drives;
 mod kin;
 mod live;
+mod motion_tests;
 mod omct;
 mod record;
 mod regress;
@@ -38,6 +39,9 @@ enum Command {
     Live(live::LiveArgs),
     /// The Objective Motion Cueing Test (ICAO 9625) on the whole chain: gain and phase at G.
     Omct(omct::OmctArgs),
+    /// Motion-system tests on the platform itself: frequency response, turn-around bump, leg
+    /// balance, repeatability, transport delay.
+    MotionTests(motion_tests::MotionTestsArgs),
     /// Run every controller on one scenario: the paper's Table 3, the rate study, a report.
     Compare(compare::CompareArgs),
     /// Rerun a baseline's scenario; fail when an RMS attitude error rose past the tolerance.
@@ -78,6 +82,7 @@ fn main() -> std::process::ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Live(args) => live::run(&args),
         Command::Omct(args) => omct::run(&args),
+        Command::MotionTests(args) => motion_tests::run(&args),
         Command::Compare(args) => compare::run(&args),
         Command::Regress(args) => regress::run(&args),
         Command::Robust(args) => match robust::run(&args) {

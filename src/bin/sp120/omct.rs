@@ -114,7 +114,8 @@ fn check_baseline(
     Ok(())
 }
 
-fn backend(name: &str) -> anyhow::Result<sp120::scenario::BackendChoice> {
+/// The backend `--backend` names: plant, emulated or ideal.
+pub fn backend(name: &str) -> anyhow::Result<sp120::scenario::BackendChoice> {
     Ok(match name {
         "ideal" => sp120::scenario::BackendChoice::Ideal,
         b => crate::run::backend_choice(b, &None, &None)?,
@@ -216,6 +217,22 @@ fn run_fresh(args: &OmctArgs, stop: &std::sync::atomic::AtomicBool) -> anyhow::R
 }
 
 fn print_table(config: &sp120::config::Config, points: &[OmctPoint]) {
+    print_points(config, points);
+    if let Some((gain, phase)) = omct::expected::chain_deviation(
+        points,
+        &config.cueing,
+        config.run.control_period_s,
+        config.live.lookahead_periods,
+    ) {
+        println!(
+            "direct tests against the washout's own response: RMS gain deviation {:.2} %, mean phase difference at 6 rad/s and up {:+.2} deg",
+            100.0 * gain,
+            phase
+        );
+    }
+}
+
+fn print_points(config: &sp120::config::Config, points: &[OmctPoint]) {
     println!(
         "OMCT: controller {}, look-ahead M = {}, {} runs",
         config.controller.kind,

@@ -1,0 +1,600 @@
+//! Motion-system tests in the style of FAA 14 CFR Part 60 (Appendices A and C) and AGARD-AR-144,
+//! on the platform itself (the cueing bypassed): planned poses in, the actual cockpit and
+//! sliders out, through the planner, the controller, the supervisor and a backend.
+//!
+//! - **Frequency response** of each degree of freedom: amplitude ratio and phase of the actual
+//!   pose against the planned one, by the least-squares fit of [`crate::omct::fit`]. The
+//!   amplitude keeps the planned acceleration under 5 m/s^2 (1 cm, 1 deg at low frequency).
+//! - **Turn-around bump**: a slow surge sinusoid (0.1 Hz, 5 cm); the largest |actual - planned|
+//!   acceleration of G within 0.25 s of each reversal, where an ECAM's time index is at its
+//!   weakest (the master's velocity crosses zero), for every controller.
+//! - **Leg balance**: a pure heave (0.5 Hz, 2 cm); the spread of the six sliders' amplitude
+//!   (per cent of their mean) and phase (deg) from each one's fit.
+//! - **Repeatability**: the same 1 Hz surge twice; the largest difference of G's actual
+//!   acceleration between the runs, against the +/-0.05 g of Part 60. A deterministic simulator
+//!   repeats exactly; the test is for hardware.
+//! - **Transport delay**: an acceleration step (0.5 m/s^2 of heave for 0.2 s, then braked); the
+//!   time from the plan leaving its start by 0.1 mm to the platform doing so, against the
+//!   100 ms of a Level C/D helicopter device (Part 60 Appendix C, Table C2A).
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use nalgebra::Vector6;
+use serde::Serialize;
+
+use crate::config::Config;
+use crate::controller::ControllerKind;
+use crate::loads::CockpitMotion;
+use crate::motion::sinusoid::{
+    euler_motion, PoseAxis, Sinusoid, SinusoidComponent, SinusoidSettings,
+};
+use crate::motion::MotionSource;
+use crate::omct::fit::fit;
+use crate::plan::Plan;
+use crate::platform::{Platform, AXES};
+use crate::run::{CycleFrame, ObserverError, RunObserver};
+use crate::scenario::{BackendChoice, Scenario};
+use crate::session::{self, RunRequest, SessionError, Supervision};
+
+/// Errors of the motion tests.
+#[derive(Debug, thiserror::Error)]
+pub enum MotionTestError {
+    /// A run failed (a trip is an error here: a qualification input must run).
+    #[error("motion test {test}")]
+    Run {
+        /// Which test.
+        test: String,
+        /// Why.
+        source: Box<SessionError>,
+    },
+    /// A run gave too little to evaluate.
+    #[error("motion test {0}: the run gave too few cycles")]
+    Short(String),
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct MotionTestOptions {
+    /// The controller of every test but the turn-around bump (default: the config's).
+    pub controller: Option<ControllerKind>,
+    /// The controllers of the turn-around bump.
+    pub bump_controllers: Vec<ControllerKind>,
+    /// The frequencies of the frequency response (Hz).
+    pub frequencies_hz: Vec<f64>,
+    /// The backend.
+    pub backend: BackendChoice,
+    /// Threads.
+    pub jobs: usize,
+}
+
+/// The default frequencies of the frequency response (Hz).
+pub const FREQUENCIES_HZ: [f64; 6] = [0.2, 0.5, 1.0, 2.0, 4.0, 8.0];
+
+/// One degree of freedom at one frequency.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DofResponse {
+    /// x, y, z, roll, pitch or yaw.
+    pub dof: &'static str,
+    /// Frequency (Hz).
+    pub frequency_hz: f64,
+    /// The planned amplitude (m or rad).
+    pub amplitude: f64,
+    /// Actual over planned amplitude.
+    pub amplitude_ratio: f64,
+    /// Actual minus planned phase (deg).
+    pub phase_deg: f64,
+    /// The fit's residual on the actual pose.
+    pub residual: f64,
+}
+
+/// The turn-around bump of one controller.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TurnAround {
+    /// The controller.
+    pub controller: String,
+    /// The largest |actual - planned| acceleration of G near a reversal (m/s^2).
+    pub bump_m_s2: f64,
+    /// The same away from the reversals, for contrast (m/s^2).
+    pub elsewhere_m_s2: f64,
+    /// Time (s) and planned and actual x acceleration (m/s^2) around the worst reversal, for
+    /// the plot.
+    #[serde(skip)]
+    pub trace: Vec<(f64, f64, f64)>,
+}
+
+/// Leg balance on a pure heave: each slider's response against its own plan (the sliders on
+/// one guideway move in opposite senses, so their raw phases differ by 180 deg by design).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LegBalance {
+    /// Largest - smallest of the sliders' measured over planned amplitude (% of 1).
+    pub amplitude_spread_percent: f64,
+    /// Largest - smallest of the sliders' measured minus planned phase (deg).
+    pub phase_spread_deg: f64,
+}
+
+/// A measured figure against its limit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Limited {
+    /// The figure.
+    pub value: f64,
+    /// Its limit, from the standard named in the module docs.
+    pub limit: f64,
+    /// Whether it is within the limit.
+    pub pass: bool,
+}
+
+impl Limited {
+    fn new(value: f64, limit: f64) -> Self {
+        Self {
+            value,
+            limit,
+            pass: value <= limit,
+        }
+    }
+}
+
+/// Everything the motion tests measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MotionTestsReport {
+    /// The controller (all but the turn-around).
+    pub controller: String,
+    /// Each degree of freedom at each frequency.
+    pub frequency_response: Vec<DofResponse>,
+    /// Each controller's turn-around bump.
+    pub turn_around: Vec<TurnAround>,
+    /// Leg balance.
+    pub leg_balance: LegBalance,
+    /// Repeatability: the largest acceleration difference between two runs (g), limit 0.05 g.
+    pub repeatability_g: Limited,
+    /// Transport delay (s), limit 0.1 s.
+    pub transport_delay_s: Limited,
+    /// Time (s), planned and actual heave offset (m) of the step, for the plot.
+    #[serde(skip)]
+    pub step_trace: Vec<(f64, f64, f64)>,
+}
+
+/// Per cycle: planned and actual pose, and the planned and measured sliders.
+#[derive(Default)]
+struct Trace {
+    planned: Vec<[f64; 6]>,
+    actual: Vec<[f64; 6]>,
+    sliders: Vec<[f64; AXES]>,
+    planned_sliders: Vec<[f64; AXES]>,
+}
+
+impl RunObserver for Trace {
+    fn on_cycle(&mut self, f: &CycleFrame<'_>) -> Result<(), ObserverError> {
+        self.planned.push(f.planned.to_array());
+        self.actual.push(f.actual.to_array());
+        self.sliders
+            .push(std::array::from_fn(|i| f.states[i].position_m));
+        self.planned_sliders.push(*f.planned_sliders_m);
+        Ok(())
+    }
+}
+
+/// A planned motion run through the chain.
+fn run(
+    config: &Config,
+    platform: &Arc<Platform>,
+    source: &dyn MotionSource,
+    controller: ControllerKind,
+    backend: &BackendChoice,
+    test: &str,
+    stop: &AtomicBool,
+) -> Result<Trace, MotionTestError> {
+    let err = |e: SessionError| MotionTestError::Run {
+        test: test.into(),
+        source: Box::new(e),
+    };
+    let t = config.run.control_period_s;
+    let plan = Plan::build(platform, source, t, source.duration_s())
+        .map_err(|e| err(SessionError::Scenario(e.into())))?;
+    let scenario =
+        Scenario::with_plan(config.clone(), platform.clone(), plan).map_err(|e| err(e.into()))?;
+    let request = RunRequest {
+        controller,
+        backend: backend.clone(),
+        supervision: Supervision::On,
+    };
+    let mut trace = Trace::default();
+    session::run(&scenario, &request, &mut trace, stop).map_err(err)?;
+    if trace.actual.len() < 10 {
+        return Err(MotionTestError::Short(test.into()));
+    }
+    Ok(trace)
+}
+
+fn sinusoid(
+    platform: &Platform,
+    axis: PoseAxis,
+    amplitude: f64,
+    hz: f64,
+    seconds: f64,
+) -> Sinusoid {
+    let settings = SinusoidSettings {
+        duration_s: seconds,
+        ramp_s: 1.0,
+        components: vec![SinusoidComponent {
+            axis,
+            amplitude,
+            frequency_hz: hz,
+            phase_rad: 0.0,
+        }],
+    };
+    Sinusoid::new(platform.cockpit.home, settings)
+        .unwrap_or_else(|_| unreachable!("finite, positive settings"))
+}
+
+/// An acceleration step on heave: `a` for `tau`, then `-a` for `tau` (a move of `a tau^2`),
+/// starting at `t0`.
+struct Step {
+    home: [f64; 6],
+    a: f64,
+    t0: f64,
+    tau: f64,
+    end: f64,
+}
+
+impl MotionSource for Step {
+    fn duration_s(&self) -> f64 {
+        self.end
+    }
+
+    fn sample(&self, t: f64) -> CockpitMotion {
+        let s = (t - self.t0).max(0.0);
+        let (z, v, acc) = if s <= 0.0 {
+            (0.0, 0.0, 0.0)
+        } else if s < self.tau {
+            (0.5 * self.a * s * s, self.a * s, self.a)
+        } else if s < 2.0 * self.tau {
+            let r = s - self.tau;
+            let v0 = self.a * self.tau;
+            (
+                0.5 * self.a * self.tau * self.tau + v0 * r - 0.5 * self.a * r * r,
+                v0 - self.a * r,
+                -self.a,
+            )
+        } else {
+            (self.a * self.tau * self.tau, 0.0, 0.0)
+        };
+        let mut x = Vector6::from(self.home);
+        x[2] += z;
+        let mut xd = Vector6::zeros();
+        xd[2] = v;
+        let mut xdd = Vector6::zeros();
+        xdd[2] = acc;
+        euler_motion(&x, &xd, &xdd)
+    }
+}
+
+const DOFS: [(PoseAxis, &str); 6] = [
+    (PoseAxis::X, "x"),
+    (PoseAxis::Y, "y"),
+    (PoseAxis::Z, "z"),
+    (PoseAxis::Roll, "roll"),
+    (PoseAxis::Pitch, "pitch"),
+    (PoseAxis::Yaw, "yaw"),
+];
+
+/// The second difference of column `c` of `rows` over `t^2`, at each inner row.
+fn accel(rows: &[[f64; 6]], c: usize, t: f64) -> Vec<f64> {
+    (1..rows.len().saturating_sub(1))
+        .map(|k| (rows[k + 1][c] - 2.0 * rows[k][c] + rows[k - 1][c]) / (t * t))
+        .collect()
+}
+
+/// Runs the five tests.
+pub fn run_motion_tests(
+    config: &Config,
+    platform: &Platform,
+    options: &MotionTestOptions,
+    stop: &AtomicBool,
+) -> Result<MotionTestsReport, MotionTestError> {
+    let platform = Arc::new(platform.clone());
+    let t = config.run.control_period_s;
+    let kind = match options.controller {
+        Some(k) => k,
+        None => config
+            .controller
+            .validate()
+            .map_err(|e| MotionTestError::Run {
+                test: "setup".into(),
+                source: Box::new(SessionError::Scenario(
+                    crate::config::ConfigError::from(e).into(),
+                )),
+            })?,
+    };
+    let b = &options.backend;
+
+    // Frequency response: every DOF at every frequency.
+    let cases: Vec<(usize, f64)> = (0..6)
+        .flat_map(|d| options.frequencies_hz.iter().map(move |&f| (d, f)))
+        .collect();
+    let responses = crate::par::map_ordered(&cases, options.jobs, |&(d, hz)| {
+        let (axis, name) = DOFS[d];
+        let w = std::f64::consts::TAU * hz;
+        let limit = if d < 3 { 0.01 } else { 1f64.to_radians() };
+        let amplitude = limit.min(5.0 / (w * w));
+        let settle = 3.0;
+        let measure = (3.0 / hz).max(2.0);
+        let src = sinusoid(&platform, axis, amplitude, hz, settle + measure);
+        let trace = run(
+            config,
+            &platform,
+            &src,
+            kind,
+            b,
+            &format!("{name} at {hz} Hz"),
+            stop,
+        )?;
+        let first = (settle / t).ceil() as usize;
+        let series = |rows: &[[f64; 6]]| -> Vec<(f64, f64)> {
+            rows.iter()
+                .enumerate()
+                .skip(first)
+                .map(|(k, r)| (k as f64 * t, r[d]))
+                .collect()
+        };
+        let short = || MotionTestError::Short(format!("{name} at {hz} Hz"));
+        let p = fit(w, &series(&trace.planned)).ok_or_else(short)?;
+        let a = fit(w, &series(&trace.actual)).ok_or_else(short)?;
+        let h = a.amplitude / p.amplitude;
+        Ok(DofResponse {
+            dof: name,
+            frequency_hz: hz,
+            amplitude,
+            amplitude_ratio: h.norm(),
+            phase_deg: h.arg().to_degrees(),
+            residual: a.residual,
+        })
+    })
+    .into_iter()
+    .collect::<Result<Vec<_>, MotionTestError>>()?;
+
+    // Turn-around bump, every controller.
+    let hz = 0.1;
+    let turn = sinusoid(&platform, PoseAxis::X, 0.05, hz, 1.0 + 2.0 / hz);
+    let turn_around = crate::par::map_ordered(&options.bump_controllers, options.jobs, |&k| {
+        let trace = run(
+            config,
+            &platform,
+            &turn,
+            k,
+            b,
+            &format!("turn-around ({})", k.label()),
+            stop,
+        )?;
+        let (ap, aa) = (accel(&trace.planned, 0, t), accel(&trace.actual, 0, t));
+        // Reversals of the planned velocity after the ramp: sin(w t) has its extremes at
+        // t = (n + 1/2) / (2 f).
+        let reversals: Vec<f64> = (0..)
+            .map(|n| (n as f64 + 0.5) / (2.0 * hz))
+            .take_while(|r| *r < turn.duration_s() - 0.5)
+            .filter(|r| *r > 1.5)
+            .collect();
+        let (mut bump, mut elsewhere, mut worst_at) = (0.0f64, 0.0f64, 0.0);
+        for (j, (p, a)) in ap.iter().zip(&aa).enumerate() {
+            let tj = (j + 1) as f64 * t;
+            if tj < 1.5 {
+                continue;
+            }
+            let d = (a - p).abs();
+            if reversals.iter().any(|r| (tj - r).abs() <= 0.25) {
+                if d > bump {
+                    bump = d;
+                    worst_at = tj;
+                }
+            } else {
+                elsewhere = elsewhere.max(d);
+            }
+        }
+        let trace = ap
+            .iter()
+            .zip(&aa)
+            .enumerate()
+            .map(|(j, (p, a))| ((j + 1) as f64 * t, *p, *a))
+            .filter(|(tj, _, _)| (tj - worst_at).abs() <= 1.0)
+            .collect();
+        Ok(TurnAround {
+            controller: k.label(),
+            bump_m_s2: bump,
+            elsewhere_m_s2: elsewhere,
+            trace,
+        })
+    })
+    .into_iter()
+    .collect::<Result<Vec<_>, MotionTestError>>()?;
+
+    // Leg balance on a pure heave.
+    let hz = 0.5;
+    let heave = sinusoid(&platform, PoseAxis::Z, 0.02, hz, 2.0 + 4.0 / hz);
+    let trace = run(config, &platform, &heave, kind, b, "leg balance", stop)?;
+    let w = std::f64::consts::TAU * hz;
+    let first = (2.0 / t).ceil() as usize;
+    let mut amps = Vec::new();
+    let mut phases = Vec::new();
+    for i in 0..AXES {
+        let column = |rows: &[[f64; AXES]]| -> Vec<(f64, f64)> {
+            rows.iter()
+                .enumerate()
+                .skip(first)
+                .map(|(k, r)| (k as f64 * t, r[i]))
+                .collect()
+        };
+        let short = || MotionTestError::Short("leg balance".into());
+        let m = fit(w, &column(&trace.sliders)).ok_or_else(short)?;
+        let p = fit(w, &column(&trace.planned_sliders)).ok_or_else(short)?;
+        let h = m.amplitude / p.amplitude;
+        amps.push(h.norm());
+        phases.push(h.arg().to_degrees());
+    }
+    let spread = |v: &[f64]| {
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - v.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let leg_balance = LegBalance {
+        amplitude_spread_percent: 100.0 * spread(&amps),
+        phase_spread_deg: spread(&phases),
+    };
+
+    // Repeatability: the same input twice.
+    let surge = sinusoid(&platform, PoseAxis::X, 0.01, 1.0, 6.0);
+    let one = run(
+        config,
+        &platform,
+        &surge,
+        kind,
+        b,
+        "repeatability (1)",
+        stop,
+    )?;
+    let two = run(
+        config,
+        &platform,
+        &surge,
+        kind,
+        b,
+        "repeatability (2)",
+        stop,
+    )?;
+    let (a1, a2) = (accel(&one.actual, 0, t), accel(&two.actual, 0, t));
+    let worst = a1
+        .iter()
+        .zip(&a2)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let repeatability_g = Limited::new(worst / crate::cueing::G, 0.05);
+
+    // Transport delay: an acceleration step.
+    let step = Step {
+        home: platform.cockpit.home.to_array(),
+        a: 0.5,
+        t0: 1.0,
+        tau: 0.2,
+        end: 3.0,
+    };
+    let trace = run(config, &platform, &step, kind, b, "transport delay", stop)?;
+    let z0p = trace.planned[0][2];
+    let z0a = trace.actual[0][2];
+    let threshold = 1e-4;
+    // The crossing of the threshold, interpolated between the cycles either side of it.
+    let first_past = |rows: &[[f64; 6]], z0: f64| {
+        let k = rows.iter().position(|r| (r[2] - z0).abs() > threshold)?;
+        let (a, b) = ((rows[k.max(1) - 1][2] - z0).abs(), (rows[k][2] - z0).abs());
+        let frac = if b > a {
+            (threshold - a) / (b - a)
+        } else {
+            1.0
+        };
+        Some((k as f64 - 1.0 + frac.clamp(0.0, 1.0)) * t)
+    };
+    let delay = match (
+        first_past(&trace.planned, z0p),
+        first_past(&trace.actual, z0a),
+    ) {
+        (Some(p), Some(a)) => a - p,
+        _ => f64::INFINITY,
+    };
+    let step_trace = trace
+        .planned
+        .iter()
+        .zip(&trace.actual)
+        .enumerate()
+        .map(|(k, (p, a))| (k as f64 * t, p[2] - z0p, a[2] - z0a))
+        .collect();
+
+    Ok(MotionTestsReport {
+        controller: kind.label(),
+        frequency_response: responses,
+        turn_around,
+        leg_balance,
+        repeatability_g,
+        transport_delay_s: Limited::new(delay, 0.1),
+        step_trace,
+    })
+}
+
+/// The plots of `report`: the frequency responses (amplitude ratio and phase of every degree
+/// of freedom), each controller's turn-around trace, and the step.
+pub fn plots(report: &MotionTestsReport) -> Vec<(String, crate::report::plot::LinePlot)> {
+    use crate::report::plot::{controller_colour, LinePlot, Scale, Series};
+    let mut gain = LinePlot::new(
+        format!(
+            "platform frequency response ({}): amplitude ratio",
+            report.controller
+        ),
+        "frequency (Hz)",
+        "actual / planned",
+    )
+    .x_scale(Scale::Log10);
+    let mut phase = LinePlot::new(
+        format!("platform frequency response ({}): phase", report.controller),
+        "frequency (Hz)",
+        "actual - planned (deg)",
+    )
+    .x_scale(Scale::Log10);
+    for (_, name) in DOFS {
+        let pts: Vec<&DofResponse> = report
+            .frequency_response
+            .iter()
+            .filter(|r| r.dof == name)
+            .collect();
+        gain.series.push(Series::line(
+            name,
+            pts.iter()
+                .map(|r| (r.frequency_hz, r.amplitude_ratio))
+                .collect(),
+        ));
+        phase.series.push(Series::line(
+            name,
+            pts.iter().map(|r| (r.frequency_hz, r.phase_deg)).collect(),
+        ));
+    }
+    let mut out = vec![
+        ("motion_frequency_gain.png".to_string(), gain),
+        ("motion_frequency_phase.png".to_string(), phase),
+    ];
+    for ta in &report.turn_around {
+        let mut p = LinePlot::new(
+            format!(
+                "turn-around ({}): bump {:.3} m/s^2",
+                ta.controller, ta.bump_m_s2
+            ),
+            "time (s)",
+            "surge acceleration of G (m/s^2)",
+        );
+        p.series.push(Series::line(
+            "planned",
+            ta.trace.iter().map(|r| (r.0, r.1)).collect(),
+        ));
+        p.series.push(
+            Series::line("actual", ta.trace.iter().map(|r| (r.0, r.2)).collect())
+                .with_color(controller_colour(&ta.controller)),
+        );
+        out.push((
+            format!("motion_turn_around_{}.png", ta.controller.replace(':', "_")),
+            p,
+        ));
+    }
+    let mut step = LinePlot::new(
+        format!(
+            "acceleration step ({}): transport delay {:.1} ms",
+            report.controller,
+            1e3 * report.transport_delay_s.value
+        ),
+        "time (s)",
+        "heave offset (m)",
+    );
+    step.series.push(Series::line(
+        "planned",
+        report.step_trace.iter().map(|r| (r.0, r.1)).collect(),
+    ));
+    step.series.push(Series::line(
+        "actual",
+        report.step_trace.iter().map(|r| (r.0, r.2)).collect(),
+    ));
+    out.push(("motion_step.png".to_string(), step));
+    out
+}
