@@ -3,7 +3,7 @@
 //! sliders out, through the planner, the controller, the supervisor and a backend.
 //!
 //! - **Frequency response** of each degree of freedom: amplitude ratio and phase of the actual
-//!   pose against the planned one, by the least-squares fit of [`crate::omct::fit`]. The
+//!   pose against the planned one, by the least-squares fit of [`crate::signal::sine_fit`]. The
 //!   amplitude keeps the planned acceleration under 5 m/s^2 (1 cm, 1 deg at low frequency).
 //! - **Turn-around bump**: a slow surge sinusoid (0.1 Hz, 5 cm); the largest |actual - planned|
 //!   acceleration of G within 0.25 s of each reversal, where an ECAM's time index is at its
@@ -30,12 +30,12 @@ use crate::motion::sinusoid::{
     euler_motion, PoseAxis, Sinusoid, SinusoidComponent, SinusoidSettings,
 };
 use crate::motion::MotionSource;
-use crate::omct::fit::fit;
 use crate::plan::Plan;
 use crate::platform::{Platform, AXES};
 use crate::run::{CycleFrame, ObserverError, RunObserver};
 use crate::scenario::{BackendChoice, Scenario};
 use crate::session::{self, RunRequest, SessionError, Supervision};
+use crate::signal::sine_fit::fit;
 
 /// Errors of the motion tests.
 #[derive(Debug, thiserror::Error)]

@@ -33,7 +33,6 @@
 pub mod baseline;
 pub mod bode;
 pub mod expected;
-pub mod fit;
 pub mod run;
 
 pub use run::{run_omct, OmctError, OmctOptions};

@@ -3,7 +3,6 @@
 
 use std::sync::atomic::AtomicBool;
 
-use super::fit::fit;
 use super::{OmctPoint, OmctTest, Output};
 use crate::config::Config;
 use crate::controller::ControllerKind;
@@ -13,6 +12,7 @@ use crate::live::source::{AircraftSource, Poll, SourceError};
 use crate::platform::Platform;
 use crate::scenario::BackendChoice;
 use crate::session::{live_from, LiveOptions, SessionError};
+use crate::signal::sine_fit::fit;
 
 /// Errors of an OMCT.
 #[derive(Debug, thiserror::Error)]

@@ -20,6 +20,7 @@ pub mod butterworth;
 pub mod integrate;
 pub mod psd;
 pub mod resample;
+pub mod sine_fit;
 pub mod taper;
 
 pub use baseline::{detrend_polynomial, polynomial_trend, remove_mean};

@@ -1,4 +1,5 @@
-//! The least-squares fit of a sinusoid at a known frequency: `y = a sin(w t) + b cos(w t) + c`,
+//! The least-squares fit of a sinusoid at a known frequency (what a frequency-response test
+//! estimates its gain and phase with): `y = a sin(w t) + b cos(w t) + c`,
 //! its complex amplitude `a + j b` (so that `y = Im((a + j b) e^{j w t}) + c`) and the residual.
 
 use nalgebra::{Complex, Matrix3, Vector3};
