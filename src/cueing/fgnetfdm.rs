@@ -68,18 +68,7 @@ pub fn parse(bytes: &[u8], t_s: f64) -> Result<AircraftState, PacketError> {
     ];
     let mut v = [0.0; 9];
     for (slot, (field, at, limit)) in v.iter_mut().zip(FIELDS) {
-        let x = f32_at(bytes, at);
-        if !x.is_finite() {
-            return Err(PacketError::NonFinite(field));
-        }
-        if x.abs() > limit {
-            return Err(PacketError::Implausible {
-                field,
-                value: x,
-                limit,
-            });
-        }
-        *slot = x;
+        *slot = super::packet::checked(field, f32_at(bytes, at), limit)?;
     }
     let [phi, theta, psi, phid, thetad, psid, ax, ay, az] = v;
     let p = phid - psid * theta.sin();

@@ -167,3 +167,37 @@ pub fn progress_bar(len: usize, label: &str, unit: &str) -> Option<indicatif::Pr
 #[derive(Debug, thiserror::Error)]
 #[error("stopped by a signal (exit status {0})")]
 pub struct StoppedBySignal(pub u8);
+
+/// The flags `live` and `omct` share: `--controller`, `--lookahead` (M) and `--cueing` (a
+/// preset name, or with `files_ok` a TOML overlay file holding a `[cueing]` table).
+pub fn cueing_flags(
+    mut sources: ConfigSources,
+    controller: &Option<String>,
+    lookahead: Option<usize>,
+    cueing: &Option<String>,
+    files_ok: bool,
+) -> anyhow::Result<ConfigSources> {
+    use toml::Value::{Integer, String as Text};
+    if let Some(c) = controller {
+        sources = sources.flag("--controller", "controller.kind", Text(c.clone()));
+    }
+    if let Some(m) = lookahead {
+        sources = sources.flag(
+            "--lookahead",
+            "live.lookahead_periods",
+            Integer(i64::try_from(m)?),
+        );
+    }
+    if let Some(c) = cueing {
+        sources = match sp120::cueing::CueingSettings::preset(c) {
+            Some(preset) => sources.flag("--cueing", "cueing", toml::Value::try_from(&preset)?),
+            None if files_ok && c.ends_with(".toml") => sources.overlay_file(Path::new(c))?,
+            None => anyhow::bail!(
+                "--cueing {c}: not one of the presets {}{}",
+                sp120::cueing::PRESETS.join(", "),
+                if files_ok { " or a .toml file" } else { "" }
+            ),
+        };
+    }
+    Ok(sources)
+}

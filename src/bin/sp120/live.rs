@@ -29,8 +29,9 @@ pub struct LiveArgs {
     /// [live] lookahead_periods).
     #[arg(long, value_name = "M")]
     pub lookahead: Option<usize>,
-    /// A [cueing] preset: classical or gentle (default: the config's [cueing]).
-    #[arg(long, value_name = "PRESET")]
+    /// A [cueing] preset (classical, gentle) or a TOML overlay file holding a [cueing] table
+    /// (default: the config's [cueing]).
+    #[arg(long, value_name = "PRESET|FILE")]
     pub cueing: Option<String>,
     /// Stop after this many seconds (default: when the source ends or falls silent).
     #[arg(long)]
@@ -64,33 +65,14 @@ pub struct LiveArgs {
 }
 
 fn sources(args: &LiveArgs) -> anyhow::Result<ConfigSources> {
-    use toml::Value::{Integer, String as Text};
+    use toml::Value::String as Text;
     let scenario = match &args.scenario {
         Some(p) => crate::common::Scenario::File(p),
         None => crate::common::Scenario::None,
     };
     let mut o = args.model.sources(scenario)?;
     o = o.flag("live", "run.name", Text("live".into()));
-    if let Some(c) = &args.controller {
-        o = o.flag("--controller", "controller.kind", Text(c.clone()));
-    }
-    if let Some(m) = args.lookahead {
-        o = o.flag(
-            "--lookahead",
-            "live.lookahead_periods",
-            Integer(i64::try_from(m)?),
-        );
-    }
-    if let Some(name) = &args.cueing {
-        let Some(preset) = sp120::cueing::CueingSettings::preset(name) else {
-            anyhow::bail!(
-                "--cueing {name}: not one of {}",
-                sp120::cueing::PRESETS.join(", ")
-            );
-        };
-        let table = toml::Value::try_from(&preset)?;
-        o = o.flag("--cueing", "cueing", table);
-    }
+    o = crate::common::cueing_flags(o, &args.controller, args.lookahead, &args.cueing, true)?;
     crate::common::timing_flags(o, args.duration, None)
 }
 

@@ -128,7 +128,7 @@ fn jobs(args: &OmctArgs) -> usize {
 }
 
 fn run_fresh(args: &OmctArgs, stop: &std::sync::atomic::AtomicBool) -> anyhow::Result<()> {
-    use toml::Value::{Integer, String as Text};
+    use toml::Value::String as Text;
     let tests = OmctTest::parse_list(&args.tests).map_err(anyhow::Error::msg)?;
     let frequencies = match &args.frequencies {
         None => omct::FREQUENCIES_RAD_S.to_vec(),
@@ -140,26 +140,7 @@ fn run_fresh(args: &OmctArgs, stop: &std::sync::atomic::AtomicBool) -> anyhow::R
     };
     let mut o = args.model.sources(crate::common::Scenario::None)?;
     o = o.flag("omct", "run.name", Text("omct".into()));
-    if let Some(c) = &args.controller {
-        o = o.flag("--controller", "controller.kind", Text(c.clone()));
-    }
-    if let Some(m) = args.lookahead {
-        o = o.flag(
-            "--lookahead",
-            "live.lookahead_periods",
-            Integer(i64::try_from(m)?),
-        );
-    }
-    if let Some(c) = &args.cueing {
-        o = match sp120::cueing::CueingSettings::preset(c) {
-            Some(preset) => o.flag("--cueing", "cueing", toml::Value::try_from(&preset)?),
-            None if c.ends_with(".toml") => o.overlay_file(std::path::Path::new(c))?,
-            None => anyhow::bail!(
-                "--cueing {c}: not a preset ({}) or a .toml file",
-                sp120::cueing::PRESETS.join(", ")
-            ),
-        };
-    }
+    o = crate::common::cueing_flags(o, &args.controller, args.lookahead, &args.cueing, true)?;
     let config = o.resolve()?;
     let platform = args.model.platform(&config)?;
     let backend = backend(&args.backend)?;
