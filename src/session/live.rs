@@ -183,21 +183,8 @@ pub fn live_from(
     watchers.push(&mut delivered_observer);
     let mut all = Observers(watchers);
     let mut fed = Feed(&feed);
-    match record {
-        None => {
-            let run = run_fed(&scenario, &request, &mut fed, &mut all, stop);
-            drop(all);
-            let report = run.map(|run| LiveReport {
-                run,
-                live: facts(&pacer),
-            });
-            Ok(LiveOutcome {
-                report,
-                recording: None,
-                trace: std::mem::take(&mut feed.borrow_mut().trace),
-                delivered: std::mem::take(&mut delivered.borrow_mut().poses),
-            })
-        }
+    let (run, recording) = match record {
+        None => (run_fed(&scenario, &request, &mut fed, &mut all, stop), None),
         Some(rec) => {
             let mut after = |stream: &rerun::RecordingStream| {
                 let feed = feed.borrow();
@@ -215,21 +202,24 @@ pub fn live_from(
                     &counts,
                 )
             };
-            let recorded = record_fed(
+            let (run, recorded) = record_fed(
                 &scenario, &request, &mut fed, rec, &mut all, on_serving, &mut after, stop,
-            )?;
-            drop(all);
-            let (run, recorded) = recorded.split();
-            let report = run.map(|run| LiveReport {
-                run,
-                live: facts(&pacer),
-            });
-            Ok(LiveOutcome {
-                report,
-                recording: Some(recorded),
-                trace: std::mem::take(&mut feed.borrow_mut().trace),
-                delivered: std::mem::take(&mut delivered.borrow_mut().poses),
-            })
+            )?
+            .split();
+            (run, Some(recorded))
         }
-    }
+    };
+    drop(all);
+    let report = run.map(|run| LiveReport {
+        run,
+        live: facts(&pacer),
+    });
+    let trace = std::mem::take(&mut feed.borrow_mut().trace);
+    let delivered = std::mem::take(&mut delivered.borrow_mut().poses);
+    Ok(LiveOutcome {
+        report,
+        recording,
+        trace,
+        delivered,
+    })
 }
