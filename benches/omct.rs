@@ -32,7 +32,7 @@ fn bench(c: &mut Criterion) {
     ] {
         let options = one(backend);
         g.bench_function(name, |b| {
-            b.iter(|| omct::run_omct(&cfg, &platform, &options, &|| {}, &stop).expect("omct"))
+            b.iter(|| omct::run_omct(&cfg, &platform, &options, &|_| {}, &stop).expect("omct"))
         });
     }
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/baselines/omct.json");
@@ -46,7 +46,7 @@ fn bench(c: &mut Criterion) {
         jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     g.bench_function("reduced OMCT, 12 runs, all cores", |b| {
-        b.iter(|| omct::run_omct(&cfg, &platform, &reduced, &|| {}, &stop).expect("omct"))
+        b.iter(|| omct::run_omct(&cfg, &platform, &reduced, &|_| {}, &stop).expect("omct"))
     });
     g.finish();
 }

@@ -11,7 +11,7 @@ use sp120::scenario::BackendChoice;
 
 fn run(config: &Config, options: &OmctOptions) -> Vec<sp120::omct::OmctPoint> {
     let platform = Platform::shipped(&config.platform).expect("platform");
-    omct::run_omct(config, &platform, options, &|| {}, &AtomicBool::new(false)).expect("omct")
+    omct::run_omct(config, &platform, options, &|_| {}, &AtomicBool::new(false)).expect("omct")
 }
 
 #[test]
@@ -117,5 +117,59 @@ fn a_baseline_that_checks_nothing_is_refused() {
         .output()
         .unwrap();
     assert!(!out.status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_omct_recording_holds_each_tests_bode_data_and_every_runs_window() {
+    let dir = std::env::temp_dir().join(format!("sp120-omct-rrd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("omct.rrd");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args([
+            "omct",
+            "--backend",
+            "ideal",
+            "--tests",
+            "roll,surge-pitch",
+            "--frequencies",
+            "1,3.981",
+            "--out",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = sp120::recording::summarize(&file).expect("decodes");
+    // 100 log10(1) and 100 log10(3.981).
+    let at: std::collections::BTreeSet<i64> = [0, 60].into();
+    assert_eq!(
+        s.entities["omct/roll/response"].times["frequency_centidecades"],
+        at
+    );
+    assert_eq!(
+        s.entities["omct/roll/washout"].times["frequency_centidecades"],
+        at
+    );
+    assert_eq!(
+        s.entities["omct/surge-pitch/response"].times["frequency_centidecades"],
+        at
+    );
+    // A cross-coupling has no washout transfer function to show.
+    assert!(!s.entities.contains_key("omct/surge-pitch/washout"));
+    // Each run's window is its measured cycles: whole periods of at least 10 s at 100 Hz.
+    for (entity, w) in [
+        ("omct/roll/runs/w1_000", 1.0),
+        ("omct/surge-pitch/runs/w3_981", 3.981),
+    ] {
+        let n = s.entities[entity].count("sim_time") as f64;
+        let expected = omct::run::measure_s(w) / 0.01;
+        assert!((n - expected).abs() <= 2.0, "{entity}: {n} vs {expected}");
+    }
+    assert!(s.entities["omct/summary"].has_static);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -33,9 +33,11 @@
 pub mod baseline;
 pub mod bode;
 pub mod expected;
+pub mod record;
 pub mod run;
+pub mod table;
 
-pub use run::{run_omct, OmctError, OmctOptions};
+pub use run::{run_omct, OmctError, OmctOptions, OmctRun};
 
 use serde::Serialize;
 

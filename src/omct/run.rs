@@ -55,6 +55,18 @@ pub struct OmctOptions {
     pub jobs: usize,
 }
 
+/// One finished run, as its fit saw it: what a progress bar counts and a recording logs.
+#[derive(Debug, Clone, Copy)]
+pub struct OmctRun<'a> {
+    /// The run's place in test-major order.
+    pub index: usize,
+    /// The estimate.
+    pub point: &'a OmctPoint,
+    /// The measured window: time (s), input, output (the differencing not divided out) and
+    /// the fitted sinusoid of the output.
+    pub samples: &'a [[f64; 4]],
+}
+
 /// The aircraft of one test: its state at each cycle's time, until `end_s`.
 struct Sine {
     test: OmctTest,
@@ -110,12 +122,13 @@ pub fn measure_s(w: f64) -> f64 {
     (10.0 / period).ceil().max(2.0) * period
 }
 
-/// Runs `options` on `config` and `platform`; `done` is called after each run (a progress bar).
+/// Runs `options` on `config` and `platform`; `done` is called after each run, from the
+/// thread that ran it (a progress bar, a recording).
 pub fn run_omct(
     config: &Config,
     platform: &Platform,
     options: &OmctOptions,
-    done: &(dyn Fn() + Sync),
+    done: &(dyn Fn(OmctRun<'_>) + Sync),
     stop: &AtomicBool,
 ) -> Result<Vec<OmctPoint>, OmctError> {
     if let Some(&w) = options
@@ -125,15 +138,21 @@ pub fn run_omct(
     {
         return Err(OmctError::Frequency(w));
     }
-    let cases: Vec<(OmctTest, f64)> = options
+    let cases: Vec<(usize, OmctTest, f64)> = options
         .tests
         .iter()
         .flat_map(|&t| options.frequencies_rad_s.iter().map(move |&w| (t, w)))
+        .enumerate()
+        .map(|(i, (t, w))| (i, t, w))
         .collect();
-    crate::par::map_ordered(&cases, options.jobs, |&(test, w)| {
-        let r = one(config, platform, options, test, w, stop);
-        done();
-        r
+    crate::par::map_ordered(&cases, options.jobs, |&(index, test, w)| {
+        let (point, samples) = one(config, platform, options, test, w, stop)?;
+        done(OmctRun {
+            index,
+            point: &point,
+            samples: &samples,
+        });
+        Ok(point)
     })
     .into_iter()
     .collect()
@@ -146,7 +165,7 @@ fn one(
     test: OmctTest,
     w: f64,
     stop: &AtomicBool,
-) -> Result<OmctPoint, OmctError> {
+) -> Result<(OmctPoint, Vec<[f64; 4]>), OmctError> {
     let period = config.run.control_period_s;
     let settle = settle_s(config);
     let end = settle + measure_s(w);
@@ -214,12 +233,21 @@ fn one(
         Output::Angle(_) => 1.0,
     };
     let h = fy.amplitude / fu.amplitude / differencing;
-    Ok(OmctPoint {
+    let point = OmctPoint {
         test,
         omega_rad_s: w,
         amplitude: test.amplitude(w),
         gain: h.norm(),
         phase_deg: h.arg().to_degrees(),
         residual: fy.residual,
-    })
+    };
+    let samples = u
+        .iter()
+        .zip(&y)
+        .map(|(&(t, input), &(_, output))| {
+            let fitted = (fy.amplitude * nalgebra::Complex::from_polar(1.0, w * t)).im + fy.offset;
+            [t, input, output, fitted]
+        })
+        .collect();
+    Ok((point, samples))
 }

@@ -38,15 +38,8 @@ pub fn log(
             TimeColumn::new_duration_secs(path::TIMELINE_SIM_TIME, secs),
         ]
     };
-    let send = |entity: &str,
-                range: std::ops::Range<usize>,
-                width: usize,
-                values: Vec<f64>|
-     -> Result<(), RecordingError> {
-        let rows = range.len();
-        let c = rerun::Scalars::new(values).columns(std::iter::repeat_n(width, rows))?;
-        rec.send_columns(entity, times(range), c)?;
-        Ok(())
+    let send = |entity: &str, range: std::ops::Range<usize>, width: usize, values: Vec<f64>| {
+        super::send_scalars(rec, entity, times(range), width, values)
     };
     let s = &trace.samples[..n];
     let flat = |f: &dyn Fn(&crate::live::cues::CueSample) -> Vec<f64>| -> Vec<f64> {

@@ -25,6 +25,23 @@ pub use read::{summarize, EntitySummary, RrdSummary};
 pub use scene::Scene;
 pub use sink::{serve_file, Finished, ServeOptions, Session, SinkOptions};
 
+/// Sends `values`, `width` per row, as scalars at `times` (columns: a whole series at once).
+pub fn send_scalars(
+    rec: &rerun::RecordingStream,
+    entity: &str,
+    times: impl IntoIterator<Item = rerun::TimeColumn>,
+    width: usize,
+    values: Vec<f64>,
+) -> Result<(), RecordingError> {
+    let rows = values.len() / width.max(1);
+    if rows == 0 {
+        return Ok(());
+    }
+    let c = rerun::Scalars::new(values).columns(std::iter::repeat_n(width, rows))?;
+    rec.send_columns(entity, times, c)?;
+    Ok(())
+}
+
 /// Errors of recording.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {

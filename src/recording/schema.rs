@@ -9,6 +9,16 @@ pub const TIMELINE_SIM_TIME: &str = "sim_time";
 /// The control-cycle timeline: k, a sequence.
 pub const TIMELINE_CYCLE: &str = "cycle";
 
+/// The frequency axis of the OMCT's and the motion tests' results: a sequence, 100 log10 of
+/// the frequency, in rad/s for the OMCT (the standard's twelve are -100, -80, ..., 120) and in
+/// Hz for the motion tests, so that the viewer's time-series plot is a Bode plot.
+pub const TIMELINE_FREQUENCY: &str = "frequency_centidecades";
+
+/// A frequency's sequence value on [`TIMELINE_FREQUENCY`].
+pub fn centidecades(frequency: f64) -> i64 {
+    (100.0 * frequency.log10()).round() as i64
+}
+
 /// The application id the viewer groups recordings under.
 pub const APPLICATION_ID: &str = "sp120";
 
@@ -121,6 +131,49 @@ pub const CUES_TILT: &str = "cues/washout_tilt";
 /// (`Scalars`, 6, m and rad).
 pub const CUES_POSE_ARRIVED: &str = "cues/pose_arrived";
 
+/// The OMCT's results table (static `TextDocument`, Markdown).
+pub const OMCT_SUMMARY: &str = "omct/summary";
+
+/// One OMCT test's measured gain and phase (deg), and the washout's own where the test has
+/// one (`Scalars` x2 each on [`TIMELINE_FREQUENCY`]).
+pub fn omct_response(test: &str) -> String {
+    format!("omct/{test}/response")
+}
+
+/// See [`omct_response`]: the washout's transfer function at the same frequencies.
+pub fn omct_expected(test: &str) -> String {
+    format!("omct/{test}/washout")
+}
+
+/// One OMCT run's fitted window on `sim_time`: input, output and the fitted sinusoid
+/// (`Scalars` x3, the test's input and output units).
+pub fn omct_run(test: &str, omega_rad_s: f64) -> String {
+    format!("omct/{test}/runs/w{}", path_number(omega_rad_s))
+}
+
+/// The motion tests' pass/fail table (static `TextDocument`, Markdown).
+pub const MOTION_SUMMARY: &str = "motion/summary";
+
+/// One degree of freedom's amplitude ratio and phase (deg) (`Scalars` x2 on
+/// [`TIMELINE_FREQUENCY`]).
+pub fn motion_response(dof: &str) -> String {
+    format!("motion/frequency_response/{dof}")
+}
+
+/// One controller's turn-around trace: planned and actual surge acceleration of G
+/// (`Scalars` x2 on `sim_time`, m/s^2).
+pub fn motion_turn_around(controller: &str) -> String {
+    format!("motion/turn_around/{}", controller.replace(':', "_"))
+}
+
+/// The acceleration step: planned and actual heave offset (`Scalars` x2 on `sim_time`, m).
+pub const MOTION_STEP: &str = "motion/step";
+
+/// A number as an entity-path part: `0.631` -> `0_631`.
+fn path_number(x: f64) -> String {
+    format!("{x:.3}").replace(['.', '-'], "_")
+}
+
 /// Root of the event logs (`TextLog`).
 pub const EVENTS: &str = "events";
 /// One entry per master switch: time, from, to, the predicted loads (INFO).
@@ -206,6 +259,44 @@ pub const TABLE: &[SchemaEntry] = &[
     e(EVENTS_FALLBACKS, "TextLog", "event", "-"),
     e(EVENTS_FAULTS, "TextLog", "event", "-"),
     e(EVENTS_LIVE, "TextLog", "live runs", "-"),
+    e(OMCT_SUMMARY, "TextDocument", "sp120 omct", "-"),
+    e(
+        "omct/{test}/response",
+        "Scalars x2",
+        "sp120 omct, per frequency",
+        "gain, deg",
+    ),
+    e(
+        "omct/{test}/washout",
+        "Scalars x2",
+        "sp120 omct, per frequency",
+        "gain, deg",
+    ),
+    e(
+        "omct/{test}/runs/w{w}",
+        "Scalars x3",
+        "sp120 omct, per cycle",
+        "the test's",
+    ),
+    e(MOTION_SUMMARY, "TextDocument", "sp120 motion-tests", "-"),
+    e(
+        "motion/frequency_response/{dof}",
+        "Scalars x2",
+        "sp120 motion-tests, per frequency",
+        "ratio, deg",
+    ),
+    e(
+        "motion/turn_around/{controller}",
+        "Scalars x2",
+        "sp120 motion-tests, per cycle",
+        "m/s^2",
+    ),
+    e(
+        MOTION_STEP,
+        "Scalars x2",
+        "sp120 motion-tests, per cycle",
+        "m",
+    ),
 ];
 
 const fn e(

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use sp120::controller::ControllerKind;
+use sp120::motion_tests::baseline::MotionTestsBaseline;
 use sp120::motion_tests::{self, MotionTestOptions, MotionTestsReport};
 
 use crate::common::{write_atomic, ModelArgs};
@@ -34,6 +36,15 @@ pub struct MotionTestsArgs {
     /// Threads (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Rerun this baseline's tests, configuration, controller and backend, and exit non-zero,
+    /// naming the test, when a figure moved past its tolerance.
+    #[arg(long, value_name = "FILE.json")]
+    pub baseline: Option<PathBuf>,
+    /// With --baseline: (re)write it from this command's run instead of checking it.
+    #[arg(long)]
+    pub update: bool,
+    #[command(flatten)]
+    pub record: crate::record::ResultsRecordArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }
@@ -41,11 +52,85 @@ pub struct MotionTestsArgs {
 /// `sp120 motion-tests`.
 pub fn run(args: &MotionTestsArgs) -> anyhow::Result<()> {
     let stop = crate::signal::stop_flag()?;
-    let config = args.model.config()?;
+    anyhow::ensure!(
+        !args.update || args.baseline.is_some(),
+        "--update needs --baseline FILE.json"
+    );
+    let checking = match &args.baseline {
+        Some(path) if !args.update => Some((path, MotionTestsBaseline::read(path)?)),
+        _ => None,
+    };
+    let config = match &checking {
+        Some((path, b)) => b.config(path)?,
+        None => args.model.config()?,
+    };
     let platform = args.model.platform(&config)?;
     let fixed = config.controller.fixed_master;
+    let options = match &checking {
+        Some((_, b)) => {
+            if b.version != env!("CARGO_PKG_VERSION") {
+                eprintln!(
+                    "warning: the baseline was written by sp120 {}, this is {}",
+                    b.version,
+                    env!("CARGO_PKG_VERSION")
+                );
+            }
+            MotionTestOptions {
+                controller: Some(ControllerKind::parse(&b.report.controller, fixed)?),
+                bump_controllers: b
+                    .bump_controllers()
+                    .iter()
+                    .map(|c| ControllerKind::parse(c, fixed))
+                    .collect::<Result<_, _>>()?,
+                frequencies_hz: b.frequencies_hz(),
+                backend: crate::omct::backend(&b.backend)?,
+                jobs: jobs(args),
+            }
+        }
+        None => options(args, fixed)?,
+    };
+    let session = args.record.open("sp120 motion-tests")?;
+    let report = motion_tests::run_motion_tests(&config, &platform, &options, stop)?;
+    if let Some(session) = session {
+        motion_tests::record::log(session.stream(), &report)?;
+        crate::record::finish_results(session)?;
+    }
+    let json = serde_json::to_string_pretty(&report)?;
+    if let Some(path) = &args.summary {
+        write_atomic(path, json.as_bytes())?;
+    }
+    if let Some(dir) = &args.plot {
+        std::fs::create_dir_all(dir)?;
+        for (name, plot) in motion_tests::plots(&report) {
+            let path = dir.join(name);
+            sp120::report::plot::write_png(&plot, &path)?;
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        print!("{}", motion_tests::table::markdown(&report));
+    }
+    match (&checking, &args.baseline) {
+        (Some((path, b)), _) => verdict(path, b, &report),
+        (None, Some(path)) => {
+            MotionTestsBaseline::new(&config, &args.backend, report)?.write(path)?;
+            eprintln!("wrote the motion-tests baseline {}", path.display());
+            Ok(())
+        }
+        (None, None) => Ok(()),
+    }
+}
+
+fn jobs(args: &MotionTestsArgs) -> usize {
+    args.jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+fn options(args: &MotionTestsArgs, fixed: usize) -> anyhow::Result<MotionTestOptions> {
     let controller = match &args.controller {
-        Some(c) => Some(sp120::controller::ControllerKind::parse(c, fixed)?),
+        Some(c) => Some(ControllerKind::parse(c, fixed)?),
         None => None,
     };
     let frequencies_hz = match &args.frequencies {
@@ -62,69 +147,33 @@ pub fn run(args: &MotionTestsArgs) -> anyhow::Result<()> {
     {
         anyhow::bail!("--frequencies: {f} Hz must be > 0");
     }
-    let options = MotionTestOptions {
+    Ok(MotionTestOptions {
         controller,
-        bump_controllers: sp120::controller::ControllerKind::parse_list(&args.controllers, fixed)?,
+        bump_controllers: ControllerKind::parse_list(&args.controllers, fixed)?,
         frequencies_hz,
         backend: crate::omct::backend(&args.backend)?,
-        jobs: args
-            .jobs
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
-    };
-    let report = motion_tests::run_motion_tests(&config, &platform, &options, stop)?;
-    let json = serde_json::to_string_pretty(&report)?;
-    if let Some(path) = &args.summary {
-        write_atomic(path, json.as_bytes())?;
-    }
-    if let Some(dir) = &args.plot {
-        std::fs::create_dir_all(dir)?;
-        for (name, plot) in motion_tests::plots(&report) {
-            let path = dir.join(name);
-            sp120::report::plot::write_png(&plot, &path)?;
-            eprintln!("wrote {}", path.display());
-        }
-    }
-    if args.json {
-        println!("{json}");
-    } else {
-        print(&report);
-    }
-    Ok(())
+        jobs: jobs(args),
+    })
 }
 
-fn print(r: &MotionTestsReport) {
-    let verdict = |pass: bool| if pass { "pass" } else { "FAIL" };
-    println!("motion-system tests, controller {}", r.controller);
-    println!("| dof | f (Hz) | amplitude | amplitude ratio | phase (deg) | residual |");
-    println!("|---|---|---|---|---|---|");
-    for d in &r.frequency_response {
-        println!(
-            "| {} | {} | {:.4} | {:.4} | {:.2} | {:.4} |",
-            d.dof, d.frequency_hz, d.amplitude, d.amplitude_ratio, d.phase_deg, d.residual
-        );
+fn verdict(
+    path: &std::path::Path,
+    baseline: &MotionTestsBaseline,
+    now: &MotionTestsReport,
+) -> anyhow::Result<()> {
+    let moved = baseline.compare(now);
+    for m in &moved {
+        eprintln!("moved: {m}");
     }
-    println!("| controller | turn-around bump (m/s^2) | elsewhere (m/s^2) |");
-    println!("|---|---|---|");
-    for t in &r.turn_around {
-        println!(
-            "| {} | {:.4} | {:.4} |",
-            t.controller, t.bump_m_s2, t.elsewhere_m_s2
-        );
-    }
-    println!(
-        "leg balance (0.5 Hz heave): amplitude spread {:.3} %, phase spread {:.3} deg",
-        r.leg_balance.amplitude_spread_percent, r.leg_balance.phase_spread_deg
+    anyhow::ensure!(
+        moved.is_empty(),
+        "{} motion-test figures moved past the baseline's tolerances ({})",
+        moved.len(),
+        path.display()
     );
-    println!(
-        "repeatability: {:.2e} g (limit {} g): {}",
-        r.repeatability_g.value,
-        r.repeatability_g.limit,
-        verdict(r.repeatability_g.pass)
+    eprintln!(
+        "motion-tests baseline {}: every figure within its tolerance",
+        path.display()
     );
-    println!(
-        "transport delay: {:.1} ms (limit {:.0} ms): {}",
-        1e3 * r.transport_delay_s.value,
-        1e3 * r.transport_delay_s.limit,
-        verdict(r.transport_delay_s.pass)
-    );
+    Ok(())
 }

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use sp120::omct::{self, OmctOptions, OmctPoint, OmctTest};
+use sp120::omct::{self, OmctOptions, OmctTest};
 
 use crate::common::{write_atomic, ModelArgs};
 
@@ -51,6 +51,8 @@ pub struct OmctArgs {
     #[arg(long)]
     pub update: bool,
     #[command(flatten)]
+    pub record: crate::record::ResultsRecordArgs,
+    #[command(flatten)]
     pub model: ModelArgs,
 }
 
@@ -85,8 +87,8 @@ fn check_baseline(
         backend: backend(&baseline.backend)?,
         jobs: jobs(args),
     };
-    let points = omct::run_omct(&config, &platform, &options, &|| {}, stop)?;
-    print_table(&config, &points);
+    let points = omct::run_omct(&config, &platform, &options, &|_| {}, stop)?;
+    print!("{}", omct::table::markdown(&config, &points));
     let moved = baseline.compare(&points);
     for m in &moved {
         eprintln!(
@@ -159,16 +161,35 @@ fn run_fresh(args: &OmctArgs, stop: &std::sync::atomic::AtomicBool) -> anyhow::R
         backend,
         jobs,
     };
+    let session = args.record.open("sp120 omct")?;
+    let windows = std::sync::Mutex::new(Vec::new());
     let runs = options.tests.len() * options.frequencies_rad_s.len();
     let bar = crate::common::progress_bar(runs, "omct", " runs");
-    let done = || {
+    let done = |run: omct::OmctRun<'_>| {
         if let Some(b) = &bar {
             b.inc(1);
+        }
+        if session.is_some() {
+            let window = omct::record::RunWindow {
+                test: run.point.test,
+                omega_rad_s: run.point.omega_rad_s,
+                samples: run.samples.to_vec(),
+            };
+            if let Ok(mut w) = windows.lock() {
+                w.push((run.index, window));
+            }
         }
     };
     let points = omct::run_omct(&config, &platform, &options, &done, stop)?;
     if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+    if let Some(session) = session {
+        let mut windows = windows.into_inner().unwrap_or_default();
+        windows.sort_by_key(|(i, _)| *i);
+        let windows: Vec<_> = windows.into_iter().map(|(_, w)| w).collect();
+        omct::record::log(session.stream(), &config, &points, &windows)?;
+        crate::record::finish_results(session)?;
     }
     let json = serde_json::to_string_pretty(&points)?;
     if let Some(path) = &args.summary {
@@ -192,59 +213,7 @@ fn run_fresh(args: &OmctArgs, stop: &std::sync::atomic::AtomicBool) -> anyhow::R
     if args.json {
         println!("{json}");
     } else {
-        print_table(&config, &points);
+        print!("{}", omct::table::markdown(&config, &points));
     }
     Ok(())
-}
-
-fn print_table(config: &sp120::config::Config, points: &[OmctPoint]) {
-    print_points(config, points);
-    if let Some((gain, phase)) = omct::expected::chain_deviation(
-        points,
-        &config.cueing,
-        config.run.control_period_s,
-        config.live.lookahead_periods,
-    ) {
-        println!(
-            "direct tests against the washout's own response: RMS gain deviation {:.2} %, mean phase difference at 6 rad/s and up {:+.2} deg",
-            100.0 * gain,
-            phase
-        );
-    }
-}
-
-fn print_points(config: &sp120::config::Config, points: &[OmctPoint]) {
-    println!(
-        "OMCT: controller {}, look-ahead M = {}, {} runs",
-        config.controller.kind,
-        config.live.lookahead_periods,
-        points.len()
-    );
-    println!(
-        "| test | w (rad/s) | gain | phase (deg) | residual | washout TF gain | TF phase (deg) |"
-    );
-    println!("|---|---|---|---|---|---|---|");
-    for p in points {
-        let tf = omct::expected::direct_response(
-            p.test,
-            &config.cueing,
-            p.omega_rad_s,
-            config.run.control_period_s,
-            config.live.lookahead_periods,
-        );
-        let (g, ph) = tf.map_or((String::new(), String::new()), |h| {
-            (
-                format!("{:.4}", h.norm()),
-                format!("{:.1}", h.arg().to_degrees()),
-            )
-        });
-        println!(
-            "| {} | {:.3} | {:.4} | {:.1} | {:.3} | {g} | {ph} |",
-            p.test.name(),
-            p.omega_rad_s,
-            p.gain,
-            p.phase_deg,
-            p.residual
-        );
-    }
 }

@@ -116,6 +116,63 @@ impl RecordArgs {
     }
 }
 
+/// Where `sp120 omct` and `sp120 motion-tests` record their results: on request only.
+#[derive(Debug, Args, Clone)]
+pub struct ResultsRecordArgs {
+    /// Record the results, and every run's measured window, to this .rrd file.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub out: Option<PathBuf>,
+    /// Stream them to a viewer's gRPC endpoint, e.g. rerun+http://127.0.0.1:9876/proxy.
+    #[arg(long, value_name = "URL")]
+    pub connect: Option<String>,
+    /// Spawn a local Rerun viewer (`rerun` on the PATH, needs a display) and stream to it.
+    #[arg(long)]
+    pub spawn: bool,
+}
+
+impl ResultsRecordArgs {
+    /// Opens the sinks asked for, before the runs (a viewer that is not there fails now, not
+    /// after them); `None` when nothing is to be recorded.
+    pub fn open(&self, name: &str) -> anyhow::Result<Option<recording::Session>> {
+        if let Some(p) = &self.out {
+            anyhow::ensure!(
+                p.extension().is_some_and(|e| e == "rrd"),
+                "--out {}: the recording file must end in .rrd",
+                p.display()
+            );
+        }
+        let sinks = SinkOptions {
+            file: self.out.clone(),
+            spawn: self.spawn,
+            connect: self.connect.clone(),
+            serve: None,
+        };
+        Ok(if sinks.any() {
+            Some(recording::Session::open(&sinks, name)?)
+        } else {
+            None
+        })
+    }
+}
+
+/// Finishes a results recording and says where it went; an error if it was not delivered.
+pub fn finish_results(session: recording::Session) -> anyhow::Result<()> {
+    let done = session.finish()?;
+    for w in &done.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some((path, messages)) = &done.file {
+        eprintln!("recording: {} ({messages} messages)", path.display());
+    }
+    if let Some(e) = done.file_error {
+        anyhow::bail!("{e}; nothing was left at its name");
+    }
+    if let Some(reason) = done.undelivered {
+        anyhow::bail!("the recording did not reach the viewer: {reason}");
+    }
+    Ok(())
+}
+
 /// Prints where to watch a hosted server.
 pub fn print_serving(s: &ServeOptions) {
     eprintln!("serving the recording:");

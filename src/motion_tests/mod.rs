@@ -21,7 +21,14 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use nalgebra::Vector6;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+pub mod baseline;
+pub mod plots;
+pub mod record;
+pub mod table;
+
+pub use plots::plots;
 
 use crate::config::Config;
 use crate::controller::ControllerKind;
@@ -72,10 +79,11 @@ pub struct MotionTestOptions {
 pub const FREQUENCIES_HZ: [f64; 6] = [0.2, 0.5, 1.0, 2.0, 4.0, 8.0];
 
 /// One degree of freedom at one frequency.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DofResponse {
     /// x, y, z, roll, pitch or yaw.
-    pub dof: &'static str,
+    pub dof: String,
     /// Frequency (Hz).
     pub frequency_hz: f64,
     /// The planned amplitude (m or rad).
@@ -89,7 +97,8 @@ pub struct DofResponse {
 }
 
 /// The turn-around bump of one controller.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TurnAround {
     /// The controller.
     pub controller: String,
@@ -105,7 +114,8 @@ pub struct TurnAround {
 
 /// Leg balance on a pure heave: each slider's response against its own plan (the sliders on
 /// one guideway move in opposite senses, so their raw phases differ by 180 deg by design).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LegBalance {
     /// Largest - smallest of the sliders' measured over planned amplitude (% of 1).
     pub amplitude_spread_percent: f64,
@@ -114,7 +124,8 @@ pub struct LegBalance {
 }
 
 /// A measured figure against its limit.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Limited {
     /// The figure.
     pub value: f64,
@@ -135,7 +146,8 @@ impl Limited {
 }
 
 /// Everything the motion tests measured.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MotionTestsReport {
     /// The controller (all but the turn-around).
     pub controller: String,
@@ -269,7 +281,8 @@ impl MotionSource for Step {
     }
 }
 
-const DOFS: [(PoseAxis, &str); 6] = [
+/// The degrees of freedom and their names.
+pub(crate) const DOFS: [(PoseAxis, &str); 6] = [
     (PoseAxis::X, "x"),
     (PoseAxis::Y, "y"),
     (PoseAxis::Z, "z"),
@@ -342,7 +355,7 @@ pub fn run_motion_tests(
         let a = fit(w, &series(&trace.actual)).ok_or_else(short)?;
         let h = a.amplitude / p.amplitude;
         Ok(DofResponse {
-            dof: name,
+            dof: name.to_string(),
             frequency_hz: hz,
             amplitude,
             amplitude_ratio: h.norm(),
@@ -514,87 +527,4 @@ pub fn run_motion_tests(
         transport_delay_s: Limited::new(delay, 0.1),
         step_trace,
     })
-}
-
-/// The plots of `report`: the frequency responses (amplitude ratio and phase of every degree
-/// of freedom), each controller's turn-around trace, and the step.
-pub fn plots(report: &MotionTestsReport) -> Vec<(String, crate::report::plot::LinePlot)> {
-    use crate::report::plot::{controller_colour, LinePlot, Scale, Series};
-    let mut gain = LinePlot::new(
-        format!(
-            "platform frequency response ({}): amplitude ratio",
-            report.controller
-        ),
-        "frequency (Hz)",
-        "actual / planned",
-    )
-    .x_scale(Scale::Log10);
-    let mut phase = LinePlot::new(
-        format!("platform frequency response ({}): phase", report.controller),
-        "frequency (Hz)",
-        "actual - planned (deg)",
-    )
-    .x_scale(Scale::Log10);
-    for (_, name) in DOFS {
-        let pts: Vec<&DofResponse> = report
-            .frequency_response
-            .iter()
-            .filter(|r| r.dof == name)
-            .collect();
-        gain.series.push(Series::line(
-            name,
-            pts.iter()
-                .map(|r| (r.frequency_hz, r.amplitude_ratio))
-                .collect(),
-        ));
-        phase.series.push(Series::line(
-            name,
-            pts.iter().map(|r| (r.frequency_hz, r.phase_deg)).collect(),
-        ));
-    }
-    let mut out = vec![
-        ("motion_frequency_gain.png".to_string(), gain),
-        ("motion_frequency_phase.png".to_string(), phase),
-    ];
-    for ta in &report.turn_around {
-        let mut p = LinePlot::new(
-            format!(
-                "turn-around ({}): bump {:.3} m/s^2",
-                ta.controller, ta.bump_m_s2
-            ),
-            "time (s)",
-            "surge acceleration of G (m/s^2)",
-        );
-        p.series.push(Series::line(
-            "planned",
-            ta.trace.iter().map(|r| (r.0, r.1)).collect(),
-        ));
-        p.series.push(
-            Series::line("actual", ta.trace.iter().map(|r| (r.0, r.2)).collect())
-                .with_color(controller_colour(&ta.controller)),
-        );
-        out.push((
-            format!("motion_turn_around_{}.png", ta.controller.replace(':', "_")),
-            p,
-        ));
-    }
-    let mut step = LinePlot::new(
-        format!(
-            "acceleration step ({}): transport delay {:.1} ms",
-            report.controller,
-            1e3 * report.transport_delay_s.value
-        ),
-        "time (s)",
-        "heave offset (m)",
-    );
-    step.series.push(Series::line(
-        "planned",
-        report.step_trace.iter().map(|r| (r.0, r.1)).collect(),
-    ));
-    step.series.push(Series::line(
-        "actual",
-        report.step_trace.iter().map(|r| (r.0, r.2)).collect(),
-    ));
-    out.push(("motion_step.png".to_string(), step));
-    out
 }
