@@ -265,11 +265,11 @@ pub enum BackendChoice {
     /// Sliders exactly where commanded ([`crate::backend::ideal::IdealBackend`]), at rest at
     /// the plan's first pose.
     Ideal,
-    /// CiA 402 drives on the EtherCAT bus at this interface.
+    /// CiA 402 drives on an EtherCAT bus.
     #[cfg(feature = "ethercat")]
     Ethercat {
-        /// The network interface.
-        interface: String,
+        /// The way to the bus: a network interface, or an in-process emulator.
+        link: crate::backend::ethercat::Link,
         /// The drive description.
         drives: crate::backend::drives::DriveDescription,
     },
@@ -296,9 +296,9 @@ impl Scenario {
                 &self.platform.cockpit.home,
             )?),
             #[cfg(feature = "ethercat")]
-            BackendChoice::Ethercat { interface, drives } => {
+            BackendChoice::Ethercat { link, drives } => {
                 Box::new(crate::backend::cia402_drives::Cia402Drives::new(
-                    crate::backend::ethercat::EthercatBus::new(interface),
+                    crate::backend::ethercat::EthercatBus::on(link.clone()),
                     drives.clone(),
                     &self.platform,
                     t,

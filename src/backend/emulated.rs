@@ -88,8 +88,26 @@ pub fn emulated_drives(
     period_s: f64,
     start: &Pose,
 ) -> Result<EmulatedDrives, BackendError> {
+    let drives = drive_models(platform, &description, start, "emulated")?;
+    let bus = EmulatedBus {
+        drives,
+        mapping: description.pdo.clone(),
+        period_s,
+    };
+    Ok(Cia402Drives::new(bus, description, platform, period_s))
+}
+
+/// The six drive models of `description` for `platform`, at rest at `start`, in slider order:
+/// the same drives behind `--backend emulated` and behind the EtherCAT SubDevice emulator
+/// ([`crate::ecat_sim`]), so that the two compare. `backend` names the errors.
+pub fn drive_models(
+    platform: &Platform,
+    description: &DriveDescription,
+    start: &Pose,
+    backend: &str,
+) -> Result<Vec<EmulatedDrive>, BackendError> {
     let fault = |reason: String| BackendError::Fault {
-        backend: "emulated".into(),
+        backend: backend.into(),
         reason,
     };
     let ik = inverse(platform, start).map_err(|e| fault(format!("start pose: {e}")))?;
@@ -118,10 +136,5 @@ pub fn emulated_drives(
             start,
         ));
     }
-    let bus = EmulatedBus {
-        drives,
-        mapping: description.pdo.clone(),
-        period_s,
-    };
-    Ok(Cia402Drives::new(bus, description, platform, period_s))
+    Ok(drives)
 }

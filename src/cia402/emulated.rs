@@ -63,6 +63,8 @@ pub enum InjectedFault {
     LostFrames(u32),
     /// The positive limit switch trips.
     LimitSwitch,
+    /// The drive faults at once with this error code (0x603F), e.g. 0x2310 over-current.
+    Fault(u16),
 }
 
 /// Parameters of an emulated drive.
@@ -138,7 +140,13 @@ impl EmulatedDrive {
             InjectedFault::FollowingError => self.jammed = true,
             InjectedFault::LostFrames(n) => self.lost_frames += n,
             InjectedFault::LimitSwitch => self.limit_tripped = true,
+            InjectedFault::Fault(code) => self.fault(code),
         }
+    }
+
+    /// What the drive last reported (its TxPDO objects).
+    pub fn inputs(&self) -> Inputs {
+        self.inputs
     }
 
     /// The drive's state.

@@ -14,7 +14,7 @@ use ethercrab::subdevice_group::{DcConfiguration, HasDc, NoDc, Op};
 use ethercrab::{DcSync, DefaultLock, MainDevice, SubDeviceGroup};
 use futures_lite::future::block_on;
 
-use super::{open, rt, EthercatError, MAX_SUBDEVICES, PDI_LEN};
+use super::{open, rt, EthercatError, Link, MAX_SUBDEVICES, PDI_LEN};
 use crate::backend::cia402_drives::{BusError, ProcessBus};
 use crate::backend::drives::DriveDescription;
 use crate::backend::{CycleHealth, CycleTiming};
@@ -46,6 +46,7 @@ struct Shared {
 
 /// Six CiA 402 drives on an EtherCAT bus.
 pub struct EthercatBus {
+    link: Link,
     interface: String,
     period_s: f64,
     shared: Option<Arc<Shared>>,
@@ -55,8 +56,14 @@ pub struct EthercatBus {
 impl EthercatBus {
     /// A bus on `interface`; nothing is opened until the backend is configured.
     pub fn new(interface: &str) -> Self {
+        Self::on(Link::Interface(interface.to_string()))
+    }
+
+    /// A bus on `link`; nothing is opened until the backend is configured.
+    pub fn on(link: Link) -> Self {
         Self {
-            interface: interface.to_string(),
+            interface: link.name().to_string(),
+            link,
             period_s: 0.0,
             shared: None,
             thread: None,
@@ -114,7 +121,8 @@ impl EthercatBus {
         self.period_s = period_s;
         let transition = Duration::from_secs_f64(d.bus.transition_timeout_s);
         let (priority, cpus) = (d.bus.realtime_priority, d.bus.cpus.clone());
-        let md = open(&self.interface, transition, priority, &cpus).map_err(|e| e.to_string())?;
+        let pdu = super::pdu_timeout(period_s);
+        let md = open(&self.link, transition, pdu, priority, &cpus).map_err(|e| e.to_string())?;
         let shared = Arc::new(Shared {
             state: Mutex::new(State::default()),
             cv: Condvar::new(),
@@ -323,14 +331,16 @@ async fn bring_up(
                     sd.sdo_write(w.index, w.sub, u32::from_le_bytes(b)).await
                 }
             };
-            r.map_err(|err| {
-                format!(
-                    "slider {}: SDO write {:#06x}:{}: {err}",
+            if let Err(err) = r {
+                let why = super::diagnose::mapping_refusal(&sd, &w).await;
+                return Err(format!(
+                    "slider {}: SDO write {:#06x}:{}: {err}{why}",
                     e.slider, w.index, w.sub
-                )
-            })?;
+                ));
+            }
         }
     }
+    let addresses: Vec<u16> = group.iter(md).map(|s| s.configured_address()).collect();
     let dc = d.bus.distributed_clocks && (0..AXES).all(|i| found[d.axis(i).bus_position].3);
     if dc {
         let positions: Vec<usize> = (0..AXES).map(|i| d.axis(i).bus_position).collect();
@@ -356,26 +366,38 @@ async fn bring_up(
             )
             .await
             .map_err(|e| format!("distributed clocks: {e}"))?;
-        let group = group
-            .into_safe_op(md)
-            .await
-            .map_err(|e| format!("PRE-OP -> SAFE-OP: {e}"))?;
-        let group = group
-            .request_into_op(md)
-            .await
-            .map_err(|e| format!("SAFE-OP -> OP: {e}"))?;
-        cycle(md, group, d, period_s, shared, ready).await
+        let group = match group.into_safe_op(md).await {
+            Ok(g) => g,
+            Err(e) => return Err(refused(md, d, &addresses, "PRE-OP -> SAFE-OP", e).await),
+        };
+        let group = match group.request_into_op(md).await {
+            Ok(g) => g,
+            Err(e) => return Err(refused(md, d, &addresses, "SAFE-OP -> OP", e).await),
+        };
+        cycle(md, group, d, period_s, shared, ready, &addresses).await
     } else {
-        let group = group
-            .into_safe_op(md)
-            .await
-            .map_err(|e| format!("PRE-OP -> SAFE-OP: {e}"))?;
-        let group = group
-            .request_into_op(md)
-            .await
-            .map_err(|e| format!("SAFE-OP -> OP: {e}"))?;
-        cycle(md, group, d, period_s, shared, ready).await
+        let group = match group.into_safe_op(md).await {
+            Ok(g) => g,
+            Err(e) => return Err(refused(md, d, &addresses, "PRE-OP -> SAFE-OP", e).await),
+        };
+        let group = match group.request_into_op(md).await {
+            Ok(g) => g,
+            Err(e) => return Err(refused(md, d, &addresses, "SAFE-OP -> OP", e).await),
+        };
+        cycle(md, group, d, period_s, shared, ready, &addresses).await
     }
+}
+
+/// A failed transition, with what each drive's AL status says.
+async fn refused(
+    md: &MainDevice<'static>,
+    d: &DriveDescription,
+    addresses: &[u16],
+    step: &str,
+    e: ethercrab::error::Error,
+) -> String {
+    let report = super::diagnose::al_report(md, d, addresses).await;
+    format!("{step}: {e}: {report}")
 }
 
 /// Sleeps until `t`: coarse sleep, then a spin for the last 200 us.
@@ -396,6 +418,7 @@ async fn cycle<DC>(
     period_s: f64,
     shared: &Shared,
     ready: &std::sync::mpsc::Sender<Result<(), String>>,
+    addresses: &[u16],
 ) -> Result<(), String>
 where
     Group<Op, DC>: Exchange,
@@ -441,8 +464,9 @@ where
             break;
         }
         if t > deadline {
+            let report = super::diagnose::al_report(md, d, addresses).await;
             return Err(format!(
-                "SAFE-OP -> OP: not all SubDevices in OP after {} s",
+                "SAFE-OP -> OP: not all SubDevices in OP after {} s: {report}",
                 d.bus.transition_timeout_s
             ));
         }

@@ -12,6 +12,8 @@
 //! Opening the interface needs raw-socket rights (root or `CAP_NET_RAW`).
 
 mod bus;
+pub mod diagnose;
+mod link;
 mod rt;
 
 use std::sync::Arc;
@@ -21,6 +23,14 @@ use ethercrab::{MainDevice, MainDeviceConfig, PduStorage, Timeouts};
 use serde::Serialize;
 
 pub use bus::EthercatBus;
+pub use link::{Link, Wire};
+
+/// How long a frame may take to come back during a run at `period_s`: two periods, at least
+/// 5 ms and at most 100 ms. A lost frame then costs two cycles, not the drives' sync manager
+/// watchdog (typically 100 ms), which would take them out of OP.
+pub fn pdu_timeout(period_s: f64) -> Duration {
+    Duration::from_secs_f64((2.0 * period_s).clamp(0.005, 0.1))
+}
 
 /// SubDevices a group can hold.
 pub const MAX_SUBDEVICES: usize = 16;
@@ -88,11 +98,12 @@ pub struct SubDeviceInfo {
     pub dc: bool,
 }
 
-/// The timeouts the master uses, from the longest state transition allowed.
-fn timeouts(transition: Duration) -> Timeouts {
+/// The timeouts the master uses, from the longest state transition allowed and how long a
+/// frame may take to come back.
+fn timeouts(transition: Duration, pdu: Duration) -> Timeouts {
     Timeouts {
         state_transition: transition,
-        pdu: Duration::from_millis(100),
+        pdu,
         eeprom: Duration::from_millis(100),
         wait_loop_delay: Duration::from_millis(1),
         mailbox_echo: Duration::from_millis(100),
@@ -100,25 +111,40 @@ fn timeouts(transition: Duration) -> Timeouts {
     }
 }
 
-/// Opens `interface` and starts the frame TX/RX thread, at real-time priority `priority` on
+/// Opens `link` and starts the frame TX/RX thread, at real-time priority `priority` on
 /// `cpus` (see [`rt`]); the master it returns lives for the process (its frame storage is
 /// leaked, a few tens of kB per bring-up).
 fn open(
-    interface: &str,
+    link: &Link,
     transition: Duration,
+    pdu: Duration,
     priority: u8,
     cpus: &[usize],
 ) -> Result<Arc<MainDevice<'static>>, EthercatError> {
+    let interface = link.name();
     let storage: &'static PduStorage<MAX_FRAMES, MAX_PDU_DATA> =
         Box::leak(Box::new(PduStorage::new()));
     let (tx, rx, pdu_loop) = storage.try_split().map_err(|()| EthercatError::Bus {
         interface: interface.into(),
         reason: "frame storage already in use".into(),
     })?;
-    let task = ethercrab::std::tx_rx_task(interface, tx, rx).map_err(|e| EthercatError::Open {
-        interface: interface.into(),
-        reason: e.to_string(),
-    })?;
+    let task: std::pin::Pin<Box<dyn std::future::Future<Output = Result<(), String>> + Send>> =
+        match link {
+            Link::Interface(_) => {
+                let t = ethercrab::std::tx_rx_task(interface, tx, rx).map_err(|e| {
+                    EthercatError::Open {
+                        interface: interface.into(),
+                        reason: e.to_string(),
+                    }
+                })?;
+                Box::pin(async move { t.await.map(|_| ()).map_err(|e| e.to_string()) })
+            }
+            Link::InProcess { wire, .. } => Box::pin(link::InProcessTask {
+                tx,
+                rx,
+                wire: wire.clone(),
+            }),
+        };
     let (sched_tx, sched_rx) = std::sync::mpsc::channel();
     let cpus = cpus.to_vec();
     std::thread::Builder::new()
@@ -154,7 +180,7 @@ fn open(
     }
     Ok(Arc::new(MainDevice::new(
         pdu_loop,
-        timeouts(transition),
+        timeouts(transition, pdu),
         MainDeviceConfig {
             // Static DC drift compensation happens in bring-up when DC is used.
             dc_static_sync_iterations: 0,
@@ -163,10 +189,11 @@ fn open(
     )))
 }
 
-/// Scans the bus on `interface`: every SubDevice in PRE-OP with its identity and state. Fails
+/// Scans the bus on `link`: every SubDevice in PRE-OP with its identity and state. Fails
 /// within about `timeout` with [`EthercatError::NoDevices`] when nothing answers.
-pub fn scan(interface: &str, timeout: Duration) -> Result<Vec<SubDeviceInfo>, EthercatError> {
-    let md = open(interface, timeout, 0, &[])?;
+pub fn scan(link: &Link, timeout: Duration) -> Result<Vec<SubDeviceInfo>, EthercatError> {
+    let interface = link.name();
+    let md = open(link, timeout, Duration::from_millis(100), 0, &[])?;
     let iface = interface.to_string();
     let (send, recv) = std::sync::mpsc::channel();
     std::thread::Builder::new()

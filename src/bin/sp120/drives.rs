@@ -26,8 +26,10 @@ pub fn run(args: &DrivesArgs) -> anyhow::Result<()> {
     );
     #[cfg(feature = "ethercat")]
     {
-        let list =
-            sp120::backend::ethercat::scan(&args.interface, Duration::from_secs_f64(args.timeout))?;
+        let list = sp120::backend::ethercat::scan(
+            &sp120::backend::ethercat::Link::Interface(args.interface.clone()),
+            Duration::from_secs_f64(args.timeout),
+        )?;
         if args.json {
             println!("{}", serde_json::to_string_pretty(&list)?);
             return Ok(());

@@ -244,7 +244,7 @@ pub fn backend_choice(
             #[cfg(feature = "ethercat")]
             {
                 BackendChoice::Ethercat {
-                    interface,
+                    link: sp120::backend::ethercat::Link::Interface(interface),
                     drives: drives()?,
                 }
             }

@@ -1,0 +1,338 @@
+//! The EtherCAT backend against the SubDevice emulator (`sp120::ecat_sim`), in process through
+//! ethercrab's own `PduTx`/`PduRx` pair: no privileges, no network. The bring-up, the run, and
+//! each fault with the reaction the README promises.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use sp120::backend::drives::DriveDescription;
+use sp120::backend::ethercat::{scan, Link};
+use sp120::ecat_sim::{Chain, EscConfig, Identity, InputLatch};
+use sp120::platform::Platform;
+
+/// Six emulated drives of the shipped description, identities 0x5350_3132 ("SP12") / 0x402
+/// and serials 1001..1006, each as `tweak` leaves its configuration.
+fn chain(tweak: impl Fn(usize, &mut EscConfig)) -> Arc<Mutex<Chain>> {
+    let c = sp120::config::Config::shipped().unwrap();
+    let p = Platform::shipped(&c.platform).unwrap();
+    let d = DriveDescription::shipped().unwrap();
+    let models =
+        sp120::backend::emulated::drive_models(&p, &d, &p.cockpit.home, "ecat-sim").unwrap();
+    let configs = models
+        .into_iter()
+        .enumerate()
+        .map(|(i, drive)| {
+            let mut e = EscConfig {
+                identity: Identity {
+                    vendor_id: 0x5350_3132,
+                    product_id: 0x0000_0402,
+                    revision: 1,
+                    serial: 1001 + i as u32,
+                },
+                name: format!("SP120-SIM-{}", i + 1),
+                digital_inputs: true,
+                dc: true,
+                drive,
+                latch: InputLatch::SameFrame,
+            };
+            tweak(i, &mut e);
+            e
+        })
+        .collect();
+    Arc::new(Mutex::new(Chain::new(configs)))
+}
+
+fn link(chain: &Arc<Mutex<Chain>>) -> Link {
+    Link::in_process("ecat-sim", chain.clone())
+}
+
+#[test]
+fn a_scan_lists_the_six_emulated_drives_with_their_identities_in_pre_op() {
+    let c = chain(|_, _| {});
+    let list = scan(&link(&c), Duration::from_secs(5)).expect("scan");
+    assert_eq!(list.len(), 6, "{list:?}");
+    for (i, s) in list.iter().enumerate() {
+        assert_eq!(s.position, i);
+        assert_eq!(s.address, 0x1000 + i as u16);
+        assert_eq!(s.name, format!("SP120-SIM-{}", i + 1));
+        assert_eq!(
+            (s.vendor_id, s.product_id, s.revision, s.serial),
+            (0x5350_3132, 0x402, 1, 1001 + i as u32)
+        );
+        assert!(s.dc, "{s:?}");
+        assert!(
+            s.state.starts_with("PRE-OP") || s.state.contains("Pre"),
+            "{s:?}"
+        );
+    }
+    let chain = c.lock().unwrap();
+    for i in 0..6 {
+        assert_eq!(chain.device(i).unwrap().al_status(), (2, false, 0));
+    }
+}
+
+use sp120::config::Config;
+use sp120::scenario::{BackendChoice, Scenario};
+use sp120::session::{self, RunReport, RunRequest, SessionError, Supervision};
+
+/// The sinusoid scenario for `seconds`, supervised, on `backend`.
+fn run(seconds: f64, backend: BackendChoice) -> Result<RunReport, SessionError> {
+    run_with(seconds, backend, &mut sp120::run::NoObserver)
+}
+
+/// Acts on the chain at given control cycles (a fault that starts or ends mid-run).
+struct At<F: FnMut(usize, &mut Chain)> {
+    chain: Arc<Mutex<Chain>>,
+    act: F,
+}
+
+impl<F: FnMut(usize, &mut Chain)> sp120::run::RunObserver for At<F> {
+    fn on_cycle(
+        &mut self,
+        f: &sp120::run::CycleFrame<'_>,
+    ) -> Result<(), sp120::run::ObserverError> {
+        let mut c = self.chain.lock().unwrap();
+        (self.act)(f.cycle, &mut c);
+        Ok(())
+    }
+}
+
+fn run_with(
+    seconds: f64,
+    backend: BackendChoice,
+    observer: &mut dyn sp120::run::RunObserver,
+) -> Result<RunReport, SessionError> {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/sinusoid.toml"
+    ))
+    .unwrap();
+    let mut config = Config::from_overlay_texts(&[("sinusoid.toml", &text)]).unwrap();
+    config.run.duration_s = seconds;
+    let platform = Platform::shipped(&config.platform).unwrap();
+    let scenario = Scenario::build(config, platform).unwrap();
+    let request = RunRequest {
+        controller: sp120::controller::ControllerKind::Switching,
+        backend,
+        supervision: Supervision::On,
+    };
+    session::run(
+        &scenario,
+        &request,
+        observer,
+        &std::sync::atomic::AtomicBool::new(false),
+    )
+}
+
+fn ethercat(c: &Arc<Mutex<Chain>>) -> BackendChoice {
+    BackendChoice::Ethercat {
+        link: link(c),
+        drives: DriveDescription::shipped().unwrap(),
+    }
+}
+
+#[test]
+fn the_sinusoid_runs_over_the_emulated_bus_as_on_the_emulated_drives() {
+    let c = chain(|_, _| {});
+    let bus = run(10.0, ethercat(&c)).expect("run over the emulated bus");
+    let direct = run(
+        10.0,
+        BackendChoice::Emulated(DriveDescription::shipped().unwrap()),
+    )
+    .expect("run on the emulated drives");
+    let sup = bus.supervisor.as_ref().expect("supervised");
+    assert!(sup.trip.is_none(), "{:?}", sup.trip);
+    let timing = sup.timing.expect("bus timing");
+    assert_eq!(timing.working_counter_errors, 0, "{timing:?}");
+    assert!(timing.distributed_clocks, "{timing:?}");
+    assert!(!bus.summary.stopped_early);
+    let (b, e) = (
+        bus.summary.rms_attitude_error_rad,
+        direct.summary.rms_attitude_error_rad,
+    );
+    eprintln!("rms attitude error: bus {b:?}, emulated {e:?}; {timing:?}");
+    for (x, y) in [(b.roll, e.roll), (b.pitch, e.pitch)] {
+        assert!((x / y - 1.0).abs() < 0.01, "bus {b:?} emulated {e:?}");
+    }
+    let chain = c.lock().unwrap();
+    for i in 0..6 {
+        let d = chain.device(i).unwrap();
+        // Back in INIT after the run, every drive stepped once per cycle.
+        assert_eq!(d.al_status().0, 1, "drive {}", i + 1);
+        assert!(
+            d.cycles as usize >= bus.summary.cycles,
+            "{} {}",
+            d.cycles,
+            bus.summary.cycles
+        );
+    }
+}
+
+fn error_text(e: &SessionError) -> String {
+    sp120::session::error_chain(e)
+}
+
+#[test]
+fn a_link_that_goes_down_mid_run_stops_the_run_by_the_watchdog_within_three_cycles() {
+    let c = chain(|_, _| {});
+    let mut down_at = None;
+    let mut at = At {
+        chain: c.clone(),
+        act: |k: usize, ch: &mut Chain| {
+            if k == 300 {
+                ch.faults.link_down = true;
+                down_at = Some(k);
+            }
+        },
+    };
+    let e = run_with(10.0, ethercat(&c), &mut at).expect_err("the watchdog stops it");
+    let text = error_text(&e);
+    let SessionError::Tripped { trip, .. } = &e else {
+        panic!("{text}");
+    };
+    assert_eq!(trip.kind, sp120::supervisor::TripKind::Watchdog, "{text}");
+    // Supervised cycles count the soft start's too; the run's cycle 300 is later than that.
+    assert!(text.contains("3 consecutive cycles"), "{text}");
+    assert!(c.lock().unwrap().counts().lost >= 3);
+}
+
+#[test]
+fn lost_frames_are_counted_as_stale_feedback_and_the_run_goes_on() {
+    let c = chain(|_, _| {});
+    let mut at = At {
+        chain: c.clone(),
+        act: |k: usize, ch: &mut Chain| {
+            if k == 200 || k == 400 {
+                ch.faults.lose_next = 1;
+            }
+        },
+    };
+    let r = run_with(6.0, ethercat(&c), &mut at).expect("two lost frames are survivable");
+    let sup = r.supervisor.unwrap();
+    assert!(sup.trip.is_none());
+    assert!(sup.watchdog.stale_feedback >= 2, "{:?}", sup.watchdog);
+    assert_eq!(c.lock().unwrap().counts().lost, 2);
+}
+
+#[test]
+fn a_working_counter_short_by_one_drive_marks_the_feedback_stale() {
+    let c = chain(|_, _| {});
+    let mut at = At {
+        chain: c.clone(),
+        act: |k: usize, ch: &mut Chain| {
+            let d = ch.device_mut(1).unwrap();
+            d.faults.ignore_process_data = (250..252).contains(&k);
+        },
+    };
+    let r = run_with(5.0, ethercat(&c), &mut at).expect("two stale cycles are survivable");
+    let sup = r.supervisor.unwrap();
+    let timing = sup.timing.unwrap();
+    assert_eq!(timing.working_counter_errors, 2, "{timing:?}");
+    assert_eq!(sup.watchdog.stale_feedback, 2, "{:?}", sup.watchdog);
+}
+
+#[test]
+fn a_drive_fault_mid_run_quick_stops_every_axis() {
+    let c = chain(|_, _| {});
+    let mut at = At {
+        chain: c.clone(),
+        act: |k: usize, ch: &mut Chain| {
+            if k == 300 {
+                ch.device_mut(3)
+                    .unwrap()
+                    .drive_mut()
+                    .inject(sp120::cia402::InjectedFault::Fault(0x2310));
+            }
+        },
+    };
+    let e = run_with(10.0, ethercat(&c), &mut at).expect_err("the fault stops it");
+    let SessionError::Tripped { trip, .. } = &e else {
+        panic!("{}", error_text(&e));
+    };
+    assert_eq!(
+        trip.kind,
+        sp120::supervisor::TripKind::DriveFault,
+        "{trip:?}"
+    );
+    // The backend's fault names the axis and the drive's error code.
+    assert!(
+        trip.reason.contains("axis 4") && trip.reason.contains("0x2310"),
+        "{trip:?}"
+    );
+    let ch = c.lock().unwrap();
+    for i in 0..6 {
+        let s = ch.device(i).unwrap().drive().state();
+        assert!(
+            !matches!(s, sp120::cia402::DriveState::OperationEnabled),
+            "drive {} still enabled: {s:?}",
+            i + 1
+        );
+    }
+}
+
+#[test]
+fn a_drive_that_refuses_safe_op_or_op_is_named_with_its_al_status_code() {
+    for (which, code, says) in [
+        (0u8, 0x001Eu16, "PRE-OP -> SAFE-OP"),
+        (1, 0x001A, "SAFE-OP -> OP"),
+    ] {
+        let c = chain(|i, _| {
+            let _ = i;
+        });
+        {
+            let mut ch = c.lock().unwrap();
+            let f = &mut ch.device_mut(2).unwrap().faults;
+            if which == 0 {
+                f.refuse_safe_op = Some(code);
+            } else {
+                f.refuse_op = Some(code);
+            }
+        }
+        let e = run(2.0, ethercat(&c)).expect_err("bring-up fails");
+        let text = error_text(&e);
+        assert!(text.contains(says), "{text}");
+        assert!(
+            text.contains("slider 3 (bus position 2) refused it")
+                && text.contains(&format!("AL status code {code:#06x}")),
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn a_mapping_the_drive_refuses_names_the_object_it_lacks() {
+    // A drive without 0x60FD digital inputs, which the shipped description maps.
+    let c = chain(|i, e| e.digital_inputs = i != 4);
+    let e = run(2.0, ethercat(&c)).expect_err("bring-up fails");
+    let text = error_text(&e);
+    assert!(
+        text.contains("slider 5") && text.contains("SDO write 0x1a00:0"),
+        "{text}"
+    );
+    assert!(text.contains("0x06040041"), "{text}");
+    assert!(
+        text.contains("maps 0x60fd:0 (32 bits), which the drive refuses")
+            && text.contains("0x06020000"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_wrong_identity_is_named_with_what_the_bus_holds() {
+    let c = chain(|_, _| {});
+    let mut d = DriveDescription::shipped().unwrap();
+    d.drive[0].vendor_id = 0x0000_0002;
+    let e = run(
+        2.0,
+        BackendChoice::Ethercat {
+            link: link(&c),
+            drives: d,
+        },
+    )
+    .expect_err("identity check");
+    let text = error_text(&e);
+    assert!(
+        text.contains("slider 1: bus position 0 holds `SP120-SIM-1` (vendor 0x53503132"),
+        "{text}"
+    );
+}
