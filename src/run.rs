@@ -265,10 +265,14 @@ impl Pacer {
             cycles: self.cycles,
             missed_deadlines: self.missed,
             working_counter_errors: 0,
+            late_outputs: 0,
             distributed_clocks: false,
             jitter_median_ns: pick(0.5),
             jitter_p99_ns: pick(0.99),
             jitter_max_ns: j.last().map_or(0.0, |v| f64::from(*v)),
+            round_trip_median_ns: 0.0,
+            round_trip_p99_ns: 0.0,
+            round_trip_max_ns: 0.0,
         }
     }
 }

@@ -7,39 +7,23 @@ use std::time::Duration;
 
 use sp120::backend::drives::DriveDescription;
 use sp120::backend::ethercat::{scan, Link};
-use sp120::ecat_sim::{Chain, EscConfig, Identity, InputLatch};
+use sp120::ecat_sim::{Chain, EscConfig, InputLatch};
 use sp120::platform::Platform;
 
-/// Six emulated drives of the shipped description, identities 0x5350_3132 ("SP12") / 0x402
-/// and serials 1001..1006, each as `tweak` leaves its configuration.
+/// Six emulated drives of the shipped description (`SP120-SIM-1` .. `-6`, vendor
+/// 0x5350_3132, serials 1001..1006), each as `tweak` leaves its configuration.
 fn chain(tweak: impl Fn(usize, &mut EscConfig)) -> Arc<Mutex<Chain>> {
     let c = sp120::config::Config::shipped().unwrap();
     let p = Platform::shipped(&c.platform).unwrap();
     let d = DriveDescription::shipped().unwrap();
-    let models =
-        sp120::backend::emulated::drive_models(&p, &d, &p.cockpit.home, "ecat-sim").unwrap();
-    let configs = models
-        .into_iter()
-        .enumerate()
-        .map(|(i, drive)| {
-            let mut e = EscConfig {
-                identity: Identity {
-                    vendor_id: 0x5350_3132,
-                    product_id: 0x0000_0402,
-                    revision: 1,
-                    serial: 1001 + i as u32,
-                },
-                name: format!("SP120-SIM-{}", i + 1),
-                digital_inputs: true,
-                dc: true,
-                drive,
-                latch: InputLatch::SameFrame,
-            };
-            tweak(i, &mut e);
-            e
-        })
-        .collect();
-    Arc::new(Mutex::new(Chain::new(configs)))
+    sp120::backend::ethercat::sim::sp120_chain(
+        &p,
+        &d,
+        &p.cockpit.home,
+        InputLatch::SameFrame,
+        tweak,
+    )
+    .unwrap()
 }
 
 fn link(chain: &Arc<Mutex<Chain>>) -> Link {

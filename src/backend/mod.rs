@@ -143,6 +143,9 @@ pub struct CycleTiming {
     /// Exchanges whose working counter was not the expected one (a SubDevice missed the frame;
     /// its feedback counts as stale).
     pub working_counter_errors: u64,
+    /// Frames that went out with the previous cycle's outputs because the control loop had
+    /// not written this cycle's in time (counted as missed deadlines too).
+    pub late_outputs: u64,
     /// Whether the cycle was locked to the distributed clocks' SYNC0.
     pub distributed_clocks: bool,
     /// Median of |actual start - scheduled start| (ns).
@@ -151,6 +154,12 @@ pub struct CycleTiming {
     pub jitter_p99_ns: f64,
     /// Its maximum (ns).
     pub jitter_max_ns: f64,
+    /// Median time from sending a cycle's frame to having its answer (ns); 0 without a bus.
+    pub round_trip_median_ns: f64,
+    /// 99th percentile of it (ns).
+    pub round_trip_p99_ns: f64,
+    /// Its maximum (ns).
+    pub round_trip_max_ns: f64,
 }
 
 /// Checks commands before they reach an actuator: every value finite and every position inside

@@ -28,6 +28,11 @@ struct State {
     outputs: [Vec<u8>; AXES],
     inputs: [Vec<u8>; AXES],
     seq: u64,
+    /// Frames whose outputs have been taken (the cycle thread counts them as it copies).
+    started: u64,
+    /// `started` when the control loop last returned.
+    returned_started: Option<u64>,
+    late_outputs: u64,
     stale: bool,
     late: bool,
     stop: bool,
@@ -37,6 +42,7 @@ struct State {
     wkc_errors: u64,
     distributed_clocks: bool,
     jitter_ns: Vec<f32>,
+    round_trip_ns: Vec<f32>,
 }
 
 struct Shared {
@@ -171,10 +177,18 @@ impl EthercatBus {
             .lock()
             .map_err(|_| self.err("poisoned".into()))?;
         st.outputs.clone_from(outputs);
-        let seq = st.seq;
-        let (st, t) = shared
+        // Frames that took their outputs since the last return went out with the ones written
+        // before: the control loop was late for them.
+        let missed = st
+            .returned_started
+            .map_or(0, |r| st.started.saturating_sub(r));
+        st.late_outputs += missed;
+        st.missed += missed;
+        // The next frame to start carries these outputs; its completion is frame `started + 1`.
+        let ours = st.started + 1;
+        let (mut st, t) = shared
             .cv
-            .wait_timeout_while(st, timeout, |s| s.seq == seq && s.dead.is_none())
+            .wait_timeout_while(st, timeout, |s| s.seq < ours && s.dead.is_none())
             .map_err(|_| self.err("poisoned".into()))?;
         if let Some(e) = &st.dead {
             return Err(self.err(format!("the cycle thread stopped: {e}")));
@@ -186,31 +200,44 @@ impl EthercatBus {
             )));
         }
         inputs.clone_from(&st.inputs);
-        Ok(CycleHealth {
+        let health = CycleHealth {
             stale_feedback: st.stale,
-            missed_deadline: st.late,
-        })
+            missed_deadline: st.late || missed > 0,
+        };
+        st.returned_started = Some(st.started);
+        Ok(health)
     }
 
     fn cycle_timing(&self) -> Option<CycleTiming> {
         let s = self.shared.as_ref()?;
         let st = s.state.lock().ok()?;
-        let mut j: Vec<f32> = st.jitter_ns.clone();
-        j.sort_by(f32::total_cmp);
-        let pick = |q: f64| {
-            j.get(((j.len().max(1) - 1) as f64 * q).round() as usize)
-                .map_or(0.0, |v| f64::from(*v))
-        };
+        let (j, rt) = (sorted(&st.jitter_ns), sorted(&st.round_trip_ns));
         Some(CycleTiming {
             cycles: st.cycles,
             missed_deadlines: st.missed,
             working_counter_errors: st.wkc_errors,
+            late_outputs: st.late_outputs,
             distributed_clocks: st.distributed_clocks,
-            jitter_median_ns: pick(0.5),
-            jitter_p99_ns: pick(0.99),
-            jitter_max_ns: j.last().map_or(0.0, |v| f64::from(*v)),
+            jitter_median_ns: pick(&j, 0.5),
+            jitter_p99_ns: pick(&j, 0.99),
+            jitter_max_ns: pick(&j, 1.0),
+            round_trip_median_ns: pick(&rt, 0.5),
+            round_trip_p99_ns: pick(&rt, 0.99),
+            round_trip_max_ns: pick(&rt, 1.0),
         })
     }
+}
+
+fn sorted(v: &[f32]) -> Vec<f32> {
+    let mut v = v.to_vec();
+    v.sort_by(f32::total_cmp);
+    v
+}
+
+/// The `q` quantile of sorted samples (0 when there are none).
+fn pick(v: &[f32], q: f64) -> f64 {
+    v.get(((v.len().max(1) - 1) as f64 * q).round() as usize)
+        .map_or(0.0, |x| f64::from(*x))
 }
 
 type Group<S, DC> = SubDeviceGroup<MAX_SUBDEVICES, PDI_LEN, DefaultLock, S, DC>;
@@ -483,6 +510,7 @@ where
     let t0 = Instant::now();
     let mut k: u32 = 0;
     let mut next_dc: Option<Instant> = None;
+
     loop {
         k += 1;
         let scheduled = next_dc.unwrap_or(t0 + period * k);
@@ -495,10 +523,11 @@ where
             k += (late_ns / period.as_nanos() as f64) as u32;
         }
         {
-            let st = shared.state.lock().map_err(|_| "poisoned".to_string())?;
+            let mut st = shared.state.lock().map_err(|_| "poisoned".to_string())?;
             if st.stop {
                 break;
             }
+            st.started += 1;
             for i in 0..AXES {
                 let sd = group
                     .subdevice(md, d.axis(i).bus_position)
@@ -506,7 +535,9 @@ where
                 sd.outputs_raw_mut().copy_from_slice(&st.outputs[i]);
             }
         }
+        let sent = Instant::now();
         let r = group.exchange(md).await;
+        let round_trip_ns = sent.elapsed().as_nanos() as f32;
         let wkc_ok = r.as_ref().is_ok_and(|x| x.working_counter == expected_wkc);
         next_dc = r
             .as_ref()
@@ -530,6 +561,7 @@ where
         st.missed += u64::from(late);
         if st.jitter_ns.len() < MAX_JITTER_SAMPLES {
             st.jitter_ns.push(late_ns as f32);
+            st.round_trip_ns.push(round_trip_ns);
         }
         st.seq += 1;
         drop(st);

@@ -15,6 +15,7 @@ mod bus;
 pub mod diagnose;
 mod link;
 mod rt;
+pub mod sim;
 
 use std::sync::Arc;
 use std::time::Duration;

@@ -331,14 +331,18 @@ pub fn print_summary(r: &RunReport) {
     );
     if let Some(t) = &v.timing {
         println!(
-            "cycle timing: {} cycles, {} missed deadlines, {} working-counter errors, {} | jitter median {:.0} ns, p99 {:.0} ns, max {:.0} ns",
+            "cycle timing: {} cycles, {} missed deadlines ({} frames with the previous cycle's outputs), {} working-counter errors, {} | jitter median {:.0} ns, p99 {:.0} ns, max {:.0} ns | round trip median {:.0} ns, p99 {:.0} ns, max {:.0} ns",
             t.cycles,
             t.missed_deadlines,
+            t.late_outputs,
             t.working_counter_errors,
             if t.distributed_clocks { "locked to SYNC0" } else { "host clock" },
             t.jitter_median_ns,
             t.jitter_p99_ns,
-            t.jitter_max_ns
+            t.jitter_max_ns,
+            t.round_trip_median_ns,
+            t.round_trip_p99_ns,
+            t.round_trip_max_ns
         );
     }
 }
