@@ -10,8 +10,10 @@
 //! sp120 run --backend ethercat --interface ecm0 --scenario assets/scenarios/sinusoid.toml
 //! ```
 //!
-//! Arguments: the interface, then optionally the network namespace's path; it serves until
-//! killed (Ctrl-C).
+//! Arguments: the interface, then optionally the network namespace's path (or `-`), then
+//! optionally `previous-cycle` (the drives return the inputs latched before a frame's outputs
+//! are applied, as real SYNC0-synchronised drives do; the default is `same-frame`, the timing
+//! of `--backend emulated`); it serves until killed (Ctrl-C).
 
 use std::time::Duration;
 
@@ -21,7 +23,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("usage: ecat_sim INTERFACE [NETNS_PATH]");
         std::process::exit(2);
     };
-    let netns = args.next();
+    let netns = args.next().filter(|n| n != "-");
+    let latch = match args.next().as_deref() {
+        None | Some("same-frame") => sp120::ecat_sim::InputLatch::SameFrame,
+        Some("previous-cycle") => sp120::ecat_sim::InputLatch::PreviousCycle,
+        Some(other) => {
+            eprintln!("ecat_sim: unknown latch `{other}` (same-frame or previous-cycle)");
+            std::process::exit(2);
+        }
+    };
     let config = sp120::config::Config::shipped()?;
     let platform = sp120::platform::Platform::shipped(&config.platform)?;
     let drives = sp120::backend::drives::DriveDescription::shipped()?;
@@ -29,12 +39,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &platform,
         &drives,
         &platform.cockpit.home,
-        sp120::ecat_sim::InputLatch::SameFrame,
+        latch,
         |_, _| {},
     )?;
     let served =
         sp120::ecat_sim::socket::Served::start(chain.clone(), &interface, netns.as_deref())?;
-    eprintln!("ecat_sim: six emulated drives on {interface}; Ctrl-C stops");
+    eprintln!("ecat_sim: six emulated drives on {interface} ({latch:?}); Ctrl-C stops");
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop.clone();
     ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed))?;
