@@ -320,3 +320,20 @@ fn a_wrong_identity_is_named_with_what_the_bus_holds() {
         "{text}"
     );
 }
+
+#[test]
+fn a_drive_that_silently_shortens_the_mapping_is_caught_by_reading_it_back() {
+    // No 0x60FD, and the mapping write is taken without an abort, the entry dropped.
+    let c = chain(|i, e| {
+        if i == 1 {
+            e.digital_inputs = false;
+            e.lenient_mapping = true;
+        }
+    });
+    let e = run(2.0, ethercat(&c)).expect_err("bring-up fails");
+    let text = error_text(&e);
+    assert!(
+        text.contains("slider 2: the drive did not take the PDO mapping: 0x1a00 reads back 6 entries where 7 were written, and entry 7 (0x60fd:0, 32 bits) is missing"),
+        "{text}"
+    );
+}

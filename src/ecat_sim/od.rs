@@ -74,6 +74,9 @@ pub struct Entry {
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct ObjectDictionary {
     entries: BTreeMap<(u16, u8), Entry>,
+    /// Take a mapping's count without aborting when entries cannot be mapped, keeping only
+    /// those before the first that cannot (as some drives do): the master must read back.
+    pub lenient_mapping: bool,
 }
 
 /// The identity of a SubDevice (0x1018 and the SII's words 0x08 to 0x0F).
@@ -290,6 +293,12 @@ impl ObjectDictionary {
                 let (obj, osub, len) = ((m >> 16) as u16, (m >> 8) as u8, (m & 0xFF) as usize);
                 match self.get(obj, osub) {
                     Some(t) if t.pdo == want && t.value.len() * 8 == len => bits += len,
+                    Some(_) | None if self.lenient_mapping => {
+                        if let Some(slot) = self.entries.get_mut(&(index, 0)) {
+                            slot.value = vec![s - 1];
+                        }
+                        return Ok(());
+                    }
                     Some(_) | None => return Err(abort::NOT_MAPPABLE),
                 }
             }

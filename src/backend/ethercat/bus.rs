@@ -366,6 +366,10 @@ async fn bring_up(
                 ));
             }
         }
+        // Some drives take a mapping write and keep what they can: read it back.
+        super::diagnose::verify_mapping(&sd, &d.pdo)
+            .await
+            .map_err(|why| format!("slider {}: {why}", e.slider))?;
     }
     let addresses: Vec<u16> = group.iter(md).map(|s| s.configured_address()).collect();
     let dc = d.bus.distributed_clocks && (0..AXES).all(|i| found[d.axis(i).bus_position].3);

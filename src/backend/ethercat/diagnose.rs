@@ -6,6 +6,7 @@
 use ethercrab::{Command, MainDevice, SubDeviceRef};
 
 use crate::backend::drives::{DriveDescription, SdoWrite};
+use crate::cia402::{objects, PdoMapping};
 use crate::platform::AXES;
 
 /// The AL status codes of ETG.1000.6 Table 11 a drive is likely to give.
@@ -128,4 +129,52 @@ pub async fn mapping_refusal(
             named.join("; ")
         )
     }
+}
+
+/// Reads the PDO mapping back after it was written and compares it with `mapping`: the
+/// first entry the drive did not take is named.
+pub async fn verify_mapping(
+    sd: &SubDeviceRef<'_, impl std::ops::Deref<Target = ethercrab::SubDevice>>,
+    mapping: &PdoMapping,
+) -> Result<(), String> {
+    for (map, entries) in [
+        (objects::RXPDO_MAPPING, &mapping.rx),
+        (objects::TXPDO_MAPPING, &mapping.tx),
+    ] {
+        let n = sd
+            .sdo_read::<u8>(map, 0)
+            .await
+            .map_err(|e| format!("reading the mapping back, {map:#06x}:0: {e}"))?;
+        for (k, want) in entries.iter().enumerate() {
+            let sub = k as u8 + 1;
+            let got = if sub <= n {
+                Some(
+                    sd.sdo_read::<u32>(map, sub)
+                        .await
+                        .map_err(|e| format!("reading the mapping back, {map:#06x}:{sub}: {e}"))?,
+                )
+            } else {
+                None
+            };
+            if got != Some(want.mapping_word()) {
+                return Err(format!(
+                    "the drive did not take the PDO mapping: {map:#06x} reads back {n} entries \
+                     where {} were written, and entry {sub} ({:#06x}:{}, {} bits) is {}; check \
+                     that the drive has that object and can map it, or remove it from [pdo]",
+                    entries.len(),
+                    want.index,
+                    want.sub,
+                    want.bits,
+                    got.map_or("missing".to_string(), |g| format!("{g:#010x}"))
+                ));
+            }
+        }
+        if usize::from(n) != entries.len() {
+            return Err(format!(
+                "the drive did not take the PDO mapping: {map:#06x} reads back {n} entries where {} were written",
+                entries.len()
+            ));
+        }
+    }
+    Ok(())
 }

@@ -42,6 +42,7 @@ pub fn sp120_chain(
                     name: format!("SP120-SIM-{slider}"),
                     digital_inputs: true,
                     dc: true,
+                    lenient_mapping: false,
                     drive,
                     latch,
                 },

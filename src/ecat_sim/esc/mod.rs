@@ -10,11 +10,16 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
+mod al;
+mod pdi;
+
+pub use al::{al_code, state};
+
 use super::coe::SdoServer;
 use super::frame::{Access, Command, Datagram, SubDevice};
 use super::od::{Identity, ObjectDictionary};
-use super::sii::{self, SiiContents, SiiPdo, SM};
-use crate::cia402::{objects, EmulatedDrive, Inputs, PdoEntry, PdoMapping};
+use super::sii::{self, SiiContents, SiiPdo};
+use crate::cia402::{objects, EmulatedDrive, PdoMapping};
 
 /// Register addresses.
 pub mod reg {
@@ -62,38 +67,6 @@ pub mod reg {
     pub const DC_SYNC0_CYCLE: u16 = 0x09A0;
 }
 
-/// AL status codes (ETG.1000.6 Table 11) the emulator reports.
-pub mod al_code {
-    /// Invalid requested state change.
-    pub const INVALID_CHANGE: u16 = 0x0011;
-    /// Unknown requested state.
-    pub const UNKNOWN_STATE: u16 = 0x0012;
-    /// Invalid mailbox configuration (PRE-OP).
-    pub const MAILBOX: u16 = 0x0016;
-    /// Synchronisation error.
-    pub const SYNC: u16 = 0x001A;
-    /// Sync manager watchdog.
-    pub const SM_WATCHDOG: u16 = 0x001B;
-    /// Invalid output configuration.
-    pub const OUTPUTS: u16 = 0x001D;
-    /// Invalid input configuration.
-    pub const INPUTS: u16 = 0x001E;
-    /// Invalid DC SYNC configuration.
-    pub const DC_SYNC: u16 = 0x0030;
-}
-
-/// AL states.
-pub mod state {
-    /// INIT.
-    pub const INIT: u8 = 1;
-    /// PRE-OP.
-    pub const PRE_OP: u8 = 2;
-    /// SAFE-OP.
-    pub const SAFE_OP: u8 = 4;
-    /// OP.
-    pub const OP: u8 = 8;
-}
-
 /// The ESC's supported features: DC, 64-bit DC, enhanced DC sync activation.
 pub const FEATURES: u16 = 0x010C;
 /// Propagation delay of one SubDevice and its cable, each way (ns).
@@ -139,6 +112,8 @@ pub struct EscConfig {
     pub digital_inputs: bool,
     /// Whether distributed clocks are supported.
     pub dc: bool,
+    /// Whether a mapping with entries it cannot take is shortened instead of refused.
+    pub lenient_mapping: bool,
     /// The drive.
     pub drive: EmulatedDrive,
     /// When its inputs are latched.
@@ -194,8 +169,9 @@ fn overlap(a: u32, n: u32, b: u32, m: u32) -> Option<(u32, u32)> {
 impl Esc {
     /// A SubDevice built from `config`, at `position` of a chain of `len`.
     pub fn new(config: EscConfig, position: usize, len: usize) -> Self {
-        let od =
+        let mut od =
             ObjectDictionary::cia402_drive(config.identity, &config.name, config.digital_inputs);
+        od.lenient_mapping = config.lenient_mapping;
         let tx = vec![SiiPdo {
             index: objects::TXPDO_MAPPING,
             sm: 3,
@@ -438,267 +414,6 @@ impl Esc {
             if let Ok(v) = self.od.read(index, 0) {
                 let _ = self.drive.sdo_write(index, 0, &v);
             }
-        }
-    }
-
-    fn refuse(&mut self, code: u16) {
-        self.error = true;
-        self.code = code;
-    }
-
-    fn al_request(&mut self, v: u16) {
-        let target = (v & 0x0F) as u8;
-        if v & 0x10 != 0 {
-            self.error = false;
-            self.code = 0;
-        } else if self.error {
-            // An error must be acknowledged before the state can change.
-            return;
-        }
-        if target == self.state {
-            return;
-        }
-        use state::*;
-        match (self.state, target) {
-            (_, INIT) => {
-                self.state = INIT;
-                self.leave_op();
-                self.mapping = None;
-                self.replies.clear();
-                self.sm1_full = false;
-            }
-            (INIT, PRE_OP) => match self.check_mailbox() {
-                Ok(()) => self.state = PRE_OP,
-                Err(c) => self.refuse(c),
-            },
-            (PRE_OP, SAFE_OP) => match self.enter_safe_op() {
-                Ok(()) => self.state = SAFE_OP,
-                Err(c) => self.refuse(c),
-            },
-            (SAFE_OP, OP) => match self.faults.refuse_op {
-                Some(c) => self.refuse(c),
-                None => {
-                    self.state = OP;
-                    self.last_outputs = Some(Instant::now());
-                }
-            },
-            (OP | SAFE_OP, PRE_OP) | (OP, SAFE_OP) => {
-                self.leave_op();
-                self.state = target;
-            }
-            // BOOT (3) is not supported; the rest skip a state.
-            (_, 3 | PRE_OP | SAFE_OP | OP) => self.refuse(al_code::INVALID_CHANGE),
-            _ => self.refuse(al_code::UNKNOWN_STATE),
-        }
-    }
-
-    fn check_mailbox(&self) -> Result<(), u16> {
-        for k in 0..2u16 {
-            let (start, len, control, on) = self.sm(k);
-            let want = SM[usize::from(k)];
-            if !on
-                || start != want.start
-                || len != want.length
-                || control & 0x0F != want.control & 0x0F
-            {
-                return Err(al_code::MAILBOX);
-            }
-        }
-        Ok(())
-    }
-
-    /// The PDO mapping and the process-data sync managers must agree; the DC configuration
-    /// must be one the drive can run.
-    fn enter_safe_op(&mut self) -> Result<(), u16> {
-        if let Some(c) = self.faults.refuse_safe_op {
-            return Err(c);
-        }
-        let entries = |assign| -> Vec<PdoEntry> {
-            self.od
-                .assigned(assign)
-                .into_iter()
-                .map(|(index, sub, bits)| PdoEntry { index, sub, bits })
-                .collect()
-        };
-        let mapping = PdoMapping {
-            rx: entries(objects::SM2_ASSIGN),
-            tx: entries(objects::SM3_ASSIGN),
-        };
-        for (k, bytes, code) in [
-            (2u16, mapping.rx_len(), al_code::OUTPUTS),
-            (3, mapping.tx_len(), al_code::INPUTS),
-        ] {
-            let (start, len, _, on) = self.sm(k);
-            if start != SM[usize::from(k)].start || usize::from(len) != bytes || (bytes > 0 && !on)
-            {
-                return Err(code);
-            }
-        }
-        if mapping.validate().is_err() {
-            return Err(al_code::OUTPUTS);
-        }
-        let activation = self.mem[usize::from(reg::DC_ACTIVATION)];
-        let cycle = rd32(&self.mem, reg::DC_SYNC0_CYCLE);
-        let sync0 = activation & 0x03 == 0x03;
-        if activation & 0x02 != 0 && (!sync0 || cycle < MIN_CYCLE_NS) {
-            return Err(al_code::DC_SYNC);
-        }
-        // 0x1C32/0x1C33: the sync mode the drive now runs in (2: DC SYNC0, 1: SM-synchronous)
-        // and its cycle time.
-        for sm in [0x1C32u16, 0x1C33] {
-            self.od
-                .set_local(sm, 1, &(if sync0 { 2u16 } else { 1 }).to_le_bytes());
-            self.od.set_local(sm, 2, &cycle.to_le_bytes());
-        }
-        let inputs = self.drive.inputs();
-        self.write_inputs(&mapping, &inputs);
-        self.mapping = Some(mapping);
-        Ok(())
-    }
-
-    fn write_inputs(&mut self, mapping: &PdoMapping, inputs: &Inputs) {
-        let s = usize::from(SM[3].start);
-        let n = mapping.tx_len();
-        let mut buf = vec![0u8; n];
-        if mapping.pack_inputs(inputs, &mut buf).is_ok() {
-            self.mem[s..s + n].copy_from_slice(&buf);
-        }
-        for (index, v) in [
-            (objects::STATUSWORD, u32::from(inputs.statusword)),
-            (objects::POSITION_ACTUAL, inputs.position as u32),
-            (objects::VELOCITY_ACTUAL, inputs.velocity as u32),
-            (objects::TORQUE_ACTUAL, u32::from(inputs.torque as u16)),
-            (objects::ERROR_CODE, u32::from(inputs.error_code)),
-            (objects::MODES_DISPLAY, u32::from(inputs.mode_display as u8)),
-            (objects::DIGITAL_INPUTS, inputs.digital_inputs),
-        ] {
-            self.od.set_local(index, 0, &v.to_le_bytes());
-        }
-    }
-
-    /// Leaving OP, the drive no longer has valid outputs: it brakes on its quick-stop ramp.
-    fn leave_op(&mut self) {
-        if self.state == state::OP {
-            self.step(Some(0x0002));
-        }
-    }
-
-    /// The drive's period: the SYNC0 cycle when it runs on it, else 0x60C2.
-    fn period_s(&self) -> f64 {
-        let cycle = rd32(&self.mem, reg::DC_SYNC0_CYCLE);
-        if self.mem[usize::from(reg::DC_ACTIVATION)] & 0x03 == 0x03 && cycle > 0 {
-            return f64::from(cycle) * 1e-9;
-        }
-        let v = self
-            .od
-            .number(objects::INTERPOLATION_PERIOD, 1)
-            .unwrap_or(1);
-        let e = self
-            .od
-            .number(objects::INTERPOLATION_PERIOD, 2)
-            .unwrap_or(0xFD) as u8 as i8;
-        f64::from(v) * 10f64.powi(i32::from(e))
-    }
-
-    /// One drive cycle on the outputs in SM2 (or, outside OP, on `controlword` alone with the
-    /// target where the axis is).
-    fn step(&mut self, controlword: Option<u16>) {
-        let Some(mapping) = self.mapping.clone() else {
-            return;
-        };
-        let s = usize::from(SM[2].start);
-        let mut outputs = self.mem[s..s + mapping.rx_len()].to_vec();
-        if let Some(cw) = controlword {
-            let mut o = mapping.unpack_outputs(&outputs).unwrap_or_default();
-            o.controlword = cw;
-            o.target_position = self.drive.inputs().position;
-            if mapping.pack_outputs(&o, &mut outputs).is_err() {
-                return;
-            }
-        }
-        let mut inputs = vec![0u8; mapping.tx_len()];
-        let period = self.period_s();
-        if let Ok(true) = self.drive.exchange(&mapping, &outputs, &mut inputs, period) {
-            let i = self.drive.inputs();
-            self.write_inputs(&mapping, &i);
-        }
-        self.cycles += 1;
-    }
-
-    /// The sync manager watchdog: in OP, outputs must keep coming.
-    fn watchdog(&mut self) {
-        if self.state != state::OP {
-            return;
-        }
-        if self.last_outputs.is_some_and(|t| t.elapsed() > SM_WATCHDOG) {
-            self.leave_op();
-            self.state = state::SAFE_OP;
-            self.refuse(al_code::SM_WATCHDOG);
-        }
-    }
-
-    /// A logical datagram through the FMMUs: the drive runs when its outputs have arrived,
-    /// and the inputs go out after that or before, as [`InputLatch`] says.
-    fn logical(&mut self, d: &mut Datagram<'_>, access: Access) -> u16 {
-        if self.faults.ignore_process_data || self.state < state::SAFE_OP {
-            return 0;
-        }
-        let (mut read, mut wrote) = (false, false);
-        let n = d.data.len() as u32;
-        let passes = match self.latch {
-            InputLatch::SameFrame => [Access::Write, Access::Read],
-            InputLatch::PreviousCycle => [Access::Read, Access::Write],
-        };
-        for pass in passes {
-            let mut outputs_complete = false;
-            for f in 0..16u16 {
-                let a = reg::FMMU + 16 * f;
-                let m = &self.mem;
-                if m[usize::from(a + 12)] & 1 == 0 {
-                    continue;
-                }
-                let (log, len, phys, kind) = (
-                    rd32(m, a),
-                    u32::from(rd16(m, a + 4)),
-                    rd16(m, a + 8),
-                    m[usize::from(a + 11)],
-                );
-                let Some((s, l)) = overlap(d.logical, n, log, len) else {
-                    continue;
-                };
-                let frame_at = (s - d.logical) as usize;
-                let mem_at = usize::from(phys) + (s - log) as usize;
-                let l = l as usize;
-                if pass == Access::Read
-                    && kind & 1 != 0
-                    && matches!(access, Access::Read | Access::ReadWrite)
-                {
-                    d.data[frame_at..frame_at + l].copy_from_slice(&self.mem[mem_at..mem_at + l]);
-                    read = true;
-                }
-                if pass == Access::Write
-                    && kind & 2 != 0
-                    && matches!(access, Access::Write | Access::ReadWrite)
-                {
-                    self.mem[mem_at..mem_at + l].copy_from_slice(&d.data[frame_at..frame_at + l]);
-                    wrote = true;
-                    let (s2, l2, _, _) = self.sm(2);
-                    outputs_complete |= mem_at + l >= usize::from(s2) + usize::from(l2);
-                }
-            }
-            if outputs_complete {
-                if self.state == state::OP {
-                    self.last_outputs = Some(Instant::now());
-                    self.step(None);
-                } else {
-                    // SAFE-OP: inputs are live, outputs are not applied.
-                    self.step(Some(0));
-                }
-            }
-        }
-        match access {
-            Access::ReadWrite => u16::from(read) + 2 * u16::from(wrote),
-            _ => u16::from(read || wrote),
         }
     }
 }
