@@ -7,10 +7,8 @@ use std::process::{Command, Output};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use sp120::backend::drives::DriveDescription;
 use sp120::ecat_sim::socket::Served;
-use sp120::ecat_sim::{Chain, InputLatch};
-use sp120::platform::Platform;
+use sp120::ecat_sim::Chain;
 
 /// A network namespace with one end of a veth pair in it; the other end, `master`, stays
 /// here. Dropping it removes both.
@@ -73,18 +71,10 @@ impl Drop for Veth {
     }
 }
 
+mod common;
+
 fn chain() -> Arc<Mutex<Chain>> {
-    let c = sp120::config::Config::shipped().unwrap();
-    let p = Platform::shipped(&c.platform).unwrap();
-    let d = DriveDescription::shipped().unwrap();
-    sp120::backend::ethercat::sim::sp120_chain(
-        &p,
-        &d,
-        &p.cockpit.home,
-        InputLatch::SameFrame,
-        |_, _| {},
-    )
-    .unwrap()
+    common::sim_chain(|_, _| {})
 }
 
 /// One test at a time: each runs the master and the emulator in real time, and on two cores a

@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::MotionTestsReport;
-use crate::config::{Config, ConfigError, ConfigSources};
+use crate::config::{Config, ConfigError};
 
 /// Errors of a baseline file.
 #[derive(Debug, thiserror::Error)]
@@ -177,13 +177,8 @@ impl MotionTestsBaseline {
             path: path.display().to_string(),
             source,
         };
-        ConfigSources::new()
-            .overlay_text(
-                &format!("{} (config_toml)", path.display()),
-                &self.config_toml,
-            )
-            .and_then(|s| s.resolve())
-            .map_err(err)
+        let name = format!("{} (config_toml)", path.display());
+        Config::from_overlay_texts(&[(&name, &self.config_toml)]).map_err(err)
     }
 
     /// The frequencies of its frequency response (Hz), in order.

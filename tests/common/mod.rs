@@ -208,3 +208,21 @@ pub fn wait_bound(port: u16) {
     }
     panic!("nothing bound UDP port {port} within 10 s");
 }
+
+/// The shipped description's six drives as emulated EtherCAT SubDevices (`SP120-SIM-1` ..
+/// `-6`, vendor 0x5350_3132, serials 1001..1006, inputs of the same frame), each as `tweak`
+/// leaves its configuration.
+pub fn sim_chain(
+    tweak: impl Fn(usize, &mut sp120::ecat_sim::EscConfig),
+) -> std::sync::Arc<std::sync::Mutex<sp120::ecat_sim::Chain>> {
+    let (_, p) = shipped();
+    let d = sp120::backend::drives::DriveDescription::shipped().expect("shipped drives");
+    sp120::backend::ethercat::sim::sp120_chain(
+        &p,
+        &d,
+        &p.cockpit.home,
+        sp120::ecat_sim::InputLatch::SameFrame,
+        tweak,
+    )
+    .expect("emulated chain")
+}
