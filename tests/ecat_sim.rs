@@ -7,23 +7,13 @@ use std::time::Duration;
 
 use sp120::backend::drives::DriveDescription;
 use sp120::backend::ethercat::{scan, Link};
-use sp120::ecat_sim::{Chain, EscConfig, InputLatch};
+use sp120::ecat_sim::{Chain, EscConfig};
 use sp120::platform::Platform;
 
-/// Six emulated drives of the shipped description (`SP120-SIM-1` .. `-6`, vendor
-/// 0x5350_3132, serials 1001..1006), each as `tweak` leaves its configuration.
+mod common;
+
 fn chain(tweak: impl Fn(usize, &mut EscConfig)) -> Arc<Mutex<Chain>> {
-    let c = sp120::config::Config::shipped().unwrap();
-    let p = Platform::shipped(&c.platform).unwrap();
-    let d = DriveDescription::shipped().unwrap();
-    sp120::backend::ethercat::sim::sp120_chain(
-        &p,
-        &d,
-        &p.cockpit.home,
-        InputLatch::SameFrame,
-        tweak,
-    )
-    .unwrap()
+    common::sim_chain(tweak)
 }
 
 fn link(chain: &Arc<Mutex<Chain>>) -> Link {
@@ -238,19 +228,22 @@ fn a_drive_fault_mid_run_quick_stops_every_axis() {
         sp120::supervisor::TripKind::DriveFault,
         "{trip:?}"
     );
-    // The backend's fault names the axis and the drive's error code.
+    // The backend's fault names the axis and the drive's error code, and stops the others.
     assert!(
-        trip.reason.contains("axis 4") && trip.reason.contains("0x2310"),
+        trip.reason.contains("axis 4")
+            && trip.reason.contains("0x2310")
+            && trip.reason.ends_with("; the other axes quick-stopped"),
         "{trip:?}"
     );
     let ch = c.lock().unwrap();
     for i in 0..6 {
         let s = ch.device(i).unwrap().drive().state();
-        assert!(
-            !matches!(s, sp120::cia402::DriveState::OperationEnabled),
-            "drive {} still enabled: {s:?}",
-            i + 1
-        );
+        let want = if i == 3 {
+            sp120::cia402::DriveState::Fault
+        } else {
+            sp120::cia402::DriveState::QuickStopActive
+        };
+        assert_eq!(s, want, "drive {}", i + 1);
     }
 }
 
@@ -336,4 +329,113 @@ fn a_drive_that_silently_shortens_the_mapping_is_caught_by_reading_it_back() {
         text.contains("slider 2: the drive did not take the PDO mapping: 0x1a00 reads back 6 entries where 7 were written, and entry 7 (0x60fd:0, 32 bits) is missing"),
         "{text}"
     );
+}
+
+#[test]
+fn a_description_that_reads_an_impossible_pose_is_refused_before_any_drive_has_torque() {
+    // The drives rest at home; the description's zero offset for slider 2 is off so that it
+    // reads 25 um from slider 1 (what an independent simulator's counts gave).
+    let c = chain(|_, _| {});
+    let (_, p) = common::shipped();
+    let (l, u) = p.gap_pairs[0];
+    let home = sp120::kinematics::inverse(&p, &p.cockpit.home)
+        .unwrap()
+        .sliders_m;
+    let mut d = DriveDescription::shipped().unwrap();
+    let a = &mut d.drive[u];
+    let shift = (home[u] - home[l] - 25e-6) * a.counts_per_m * f64::from(a.direction);
+    a.zero_offset_counts += shift.round() as i64;
+    let e = run(
+        2.0,
+        BackendChoice::Ethercat {
+            link: link(&c),
+            drives: d,
+        },
+    )
+    .expect_err("configure refuses");
+    let text = error_text(&e);
+    assert!(
+        text.contains(&format!("slider {} reads", l + 1))
+            && text.contains(&format!("slider {} reads", u + 1))
+            && text.contains("0.000025 m apart on their guideway")
+            && text.contains("zero_offset_counts"),
+        "{text}"
+    );
+    let ch = c.lock().unwrap();
+    for i in 0..6 {
+        let s = ch.device(i).unwrap().drive().state();
+        assert_eq!(
+            s,
+            sp120::cia402::DriveState::SwitchOnDisabled,
+            "drive {}",
+            i + 1
+        );
+    }
+}
+
+#[test]
+fn inputs_that_never_come_from_every_drive_are_not_read_as_positions() {
+    // Drive 3 never takes part in the process data: no exchange's working counter matches.
+    let c = chain(|_, _| {});
+    c.lock()
+        .unwrap()
+        .device_mut(2)
+        .unwrap()
+        .faults
+        .ignore_process_data = true;
+    let e = run(2.0, ethercat(&c)).expect_err("configure refuses");
+    let text = error_text(&e);
+    assert!(
+        text.contains("no exchange reached every drive in")
+            && text.contains("the inputs are not the drives'"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_drive_that_ignores_the_quick_stop_is_disabled_then_switched_off_and_the_error_says_so() {
+    let c = chain(|_, _| {});
+    c.lock()
+        .unwrap()
+        .device_mut(1)
+        .unwrap()
+        .drive_mut()
+        .inject(sp120::cia402::InjectedFault::IgnoreQuickStop);
+    let mut at = At {
+        chain: c.clone(),
+        act: |k: usize, ch: &mut Chain| {
+            if k == 300 {
+                ch.device_mut(3)
+                    .unwrap()
+                    .drive_mut()
+                    .inject(sp120::cia402::InjectedFault::Fault(0x2310));
+            }
+        },
+    };
+    let e = run_with(10.0, ethercat(&c), &mut at).expect_err("the fault stops it");
+    let SessionError::Tripped { trip, .. } = &e else {
+        panic!("{}", error_text(&e));
+    };
+    assert!(
+        trip.reason.contains("axis 4: drive fault")
+            && trip.reason.contains("0x2310")
+            && trip.reason.contains("stopping the other axes: ")
+            && trip
+                .reason
+                .contains("axis 2: drive stayed in OperationEnabled")
+            && trip.reason.contains(
+                "fell back on axis 2: disable operation, then switch off (axis 2 SwitchOnDisabled)"
+            ),
+        "{trip:?}"
+    );
+    let ch = c.lock().unwrap();
+    for i in 0..6 {
+        let s = ch.device(i).unwrap().drive().state();
+        let want = match i {
+            1 => sp120::cia402::DriveState::SwitchOnDisabled,
+            3 => sp120::cia402::DriveState::Fault,
+            _ => sp120::cia402::DriveState::QuickStopActive,
+        };
+        assert_eq!(s, want, "drive {}", i + 1);
+    }
 }

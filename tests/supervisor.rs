@@ -353,6 +353,36 @@ fn cia402_enable_run_quick_stop_fault_and_reset() {
 }
 
 #[test]
+fn a_quick_stop_a_drive_does_not_honour_falls_back_to_disable_operation_and_switch_off() {
+    let (mut b, _) = emulated();
+    b.bus_mut().inject(5, InjectedFault::IgnoreQuickStop);
+    b.configure().unwrap();
+    b.enable().unwrap();
+    let s = b.read().unwrap();
+    let e = b.quick_stop(&hold_states(&s)).unwrap_err().to_string();
+    assert!(
+        e.contains("axis 5: drive stayed in OperationEnabled")
+            && e.contains("on the way to QuickStop")
+            && e.contains(
+                "fell back on axis 5: disable operation, then switch off (axis 5 SwitchOnDisabled)"
+            ),
+        "{e}"
+    );
+    // The drives that stopped stay stopped; the one that did not has no torque.
+    for (i, st) in b.drive_states().iter().enumerate() {
+        let want = if i == 4 {
+            DriveState::SwitchOnDisabled
+        } else {
+            DriveState::QuickStopActive
+        };
+        assert_eq!(*st, Some(want), "axis {}", i + 1);
+    }
+    assert_eq!(b.lifecycle(), Lifecycle::Fault);
+    b.reset_fault().unwrap();
+    assert_eq!(b.lifecycle(), Lifecycle::Inactive);
+}
+
+#[test]
 fn lost_frames_are_counted_and_too_many_stop_the_run() {
     let (cfg, p) = shipped();
     let (mut b, _) = emulated();

@@ -65,6 +65,8 @@ pub struct Cia402Drives<B: ProcessBus> {
     mapping: PdoMapping,
     period_s: f64,
     strokes: [[f64; 2]; AXES],
+    gap_pairs: Vec<(usize, usize)>,
+    min_gap_m: f64,
     lifecycle: LifecycleMachine,
     drivers: [AxisDriver; AXES],
     outputs: [Outputs; AXES],
@@ -88,6 +90,8 @@ impl<B: ProcessBus> Cia402Drives<B> {
             description,
             period_s,
             strokes: std::array::from_fn(|i| platform.sliders[i].stroke_m),
+            gap_pairs: platform.gap_pairs.clone(),
+            min_gap_m: platform.min_slider_gap_m,
             lifecycle: LifecycleMachine::new(&name),
             drivers: std::array::from_fn(|_| AxisDriver::new(timeout)),
             outputs: Default::default(),
@@ -135,22 +139,36 @@ impl<B: ProcessBus> Cia402Drives<B> {
 
     /// Drives every axis to `target`, one cycle at a time, holding the measured positions.
     fn drive_all(&mut self, target: Target) -> Result<(), BackendError> {
-        for d in &mut self.drivers {
-            d.set_target(target);
+        self.drive_each([Some(target); AXES])
+    }
+
+    /// Drives axis `i` to `targets[i]`, one cycle at a time, holding the measured positions;
+    /// an axis without a target is sent disable voltage and not waited for.
+    fn drive_each(&mut self, targets: [Option<Target>; AXES]) -> Result<(), BackendError> {
+        for (d, t) in self.drivers.iter_mut().zip(targets) {
+            if let Some(t) = t {
+                d.set_target(t);
+            }
         }
         loop {
             let mut all = true;
-            for i in 0..AXES {
-                let cw = self.drivers[i]
-                    .step(self.inputs[i].statusword)
-                    .map_err(|e| {
-                        self.err(format!(
-                            "axis {}: {e} (error code 0x603F = {:#06x})",
-                            i + 1,
-                            self.inputs[i].error_code
-                        ))
-                    })?;
-                all &= self.drivers[i].reached();
+            for (i, target) in targets.iter().enumerate() {
+                let cw = match target {
+                    None => crate::cia402::words::control::DISABLE_VOLTAGE,
+                    Some(_) => {
+                        let cw = self.drivers[i]
+                            .step(self.inputs[i].statusword)
+                            .map_err(|e| {
+                                self.err(format!(
+                                    "axis {}: {e} (error code 0x603F = {:#06x})",
+                                    i + 1,
+                                    self.inputs[i].error_code
+                                ))
+                            })?;
+                        all &= self.drivers[i].reached();
+                        cw
+                    }
+                };
                 let o = &mut self.outputs[i];
                 o.controlword = cw;
                 o.target_position = self.inputs[i].position;
@@ -163,6 +181,82 @@ impl<B: ProcessBus> Cia402Drives<B> {
             }
             self.cycle()?;
         }
+    }
+
+    /// Quick-stops every axis not in fault (a faulted drive stops on its own fault reaction).
+    /// A drive that does not honour the quick stop would go on following with torque on: it is
+    /// taken down the normal way instead, braking on its disable-operation ramp and then
+    /// switching off, while the drives that did stop stay where they are. The error says what
+    /// failed and what was done instead.
+    fn stop_all(&mut self) -> Result<(), String> {
+        let faulted = |d: &AxisDriver| {
+            matches!(
+                d.state(),
+                Some(DriveState::Fault | DriveState::FaultReactionActive)
+            )
+        };
+        let targets: [Option<Target>; AXES] =
+            std::array::from_fn(|i| (!faulted(&self.drivers[i])).then_some(Target::QuickStop));
+        let e = match self.drive_each(targets) {
+            Ok(()) => return Ok(()),
+            Err(e) => reason(e),
+        };
+        let refused: Vec<usize> = (0..AXES)
+            .filter(|&i| {
+                let d = &self.drivers[i];
+                targets[i].is_some() && !d.reached() && !faulted(d)
+            })
+            .collect();
+        let fallback = std::array::from_fn(|i| {
+            if refused.contains(&i) {
+                Some(Target::Disabled)
+            } else {
+                targets[i].filter(|_| !faulted(&self.drivers[i]))
+            }
+        });
+        let r = self.drive_each(fallback);
+        if refused.is_empty() {
+            // Another drive faulted on the way: the others were stopped without it.
+            return Err(match r {
+                Ok(()) => format!("{e}; the other axes quick-stopped"),
+                Err(f) => format!("{e}; then {}", reason(f)),
+            });
+        }
+        let axes = refused
+            .iter()
+            .map(|i| (i + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        let states = refused
+            .iter()
+            .map(|&i| match self.drivers[i].state() {
+                Some(s) => format!("axis {} {s:?}", i + 1),
+                None => format!("axis {} unknown", i + 1),
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        Err(match r {
+            Ok(()) => {
+                format!(
+                    "{e}; fell back on axis {axes}: disable operation, then switch off ({states})"
+                )
+            }
+            Err(f) => format!(
+                "{e}; the fallback on axis {axes} (disable operation, then switch off) failed \
+                 too: {} ({states}); only the rig's safety chain can stop it now",
+                reason(f)
+            ),
+        })
+    }
+
+    /// Faults the backend on a drive's failure mid-run (`what`), stopping the other axes first.
+    fn fail_stopping(&mut self, what: String) -> BackendError {
+        let stop = self.stop_all();
+        self.lifecycle.fault();
+        self.err(match stop {
+            Ok(()) => format!("{what}; the other axes quick-stopped"),
+            Err(s) => format!("{what}; stopping the other axes: {s}"),
+        })
     }
 
     fn states(&self) -> AxisStates {
@@ -183,6 +277,52 @@ impl<B: ProcessBus> Cia402Drives<B> {
                 },
             }
         })
+    }
+
+    /// Refuses, before any drive has torque, positions no assembled platform can be at: a
+    /// slider outside its stroke or two sliders on a guideway closer than their minimum gap.
+    /// That is what a miscalibrated description reads (a zero offset, a direction, a scale),
+    /// and a run would otherwise start by holding it.
+    fn check_measured(&self) -> Result<(), BackendError> {
+        let p: [f64; AXES] =
+            std::array::from_fn(|i| self.description.axis(i).position_m(self.inputs[i].position));
+        let read = |i: usize| {
+            format!(
+                "slider {} reads {:.6} m ({} counts)",
+                i + 1,
+                p[i],
+                self.inputs[i].position
+            )
+        };
+        let why = (0..AXES)
+            .find(|&i| !(self.strokes[i][0]..=self.strokes[i][1]).contains(&p[i]))
+            .map(|i| {
+                let [lo, hi] = self.strokes[i];
+                format!("{}, outside its stroke [{lo:.6}, {hi:.6}] m", read(i))
+            })
+            .or_else(|| {
+                self.gap_pairs
+                    .iter()
+                    .find(|&&(l, u)| p[u] - p[l] < self.min_gap_m)
+                    .map(|&(l, u)| {
+                        format!(
+                            "{} and {}: {:.6} m apart on their guideway, closer than the \
+                             minimum gap {} m",
+                            read(l),
+                            read(u),
+                            p[u] - p[l],
+                            self.min_gap_m
+                        )
+                    })
+            });
+        match why {
+            None => Ok(()),
+            Some(why) => Err(self.err(format!(
+                "the drives report a position no assembled platform has: {why}; check the \
+                 drive description's counts_per_m, direction and zero_offset_counts \
+                 (p = direction * (counts - zero_offset_counts) / counts_per_m) for these sliders"
+            ))),
+        }
     }
 
     fn fail(&mut self, e: BackendError) -> BackendError {
@@ -210,12 +350,26 @@ impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
         }
         let (d, t) = (self.description.clone(), self.period_s);
         self.bus.start(&d, t).map_err(|e| self.err(e.to_string()))?;
-        // One exchange with the drives disabled, for their states and positions.
+        // Exchanges with the drives disabled, for their states and positions: the first whose
+        // frame reached every drive, since the inputs of one that did not are not the drives'.
         for o in &mut self.outputs {
             o.controlword = crate::cia402::words::control::DISABLE_VOLTAGE;
             o.mode = objects::MODE_CSP;
         }
+        let tries = self.drivers[0].timeout_cycles();
         self.cycle()?;
+        let mut stale = 0;
+        while self.health.stale_feedback {
+            stale += 1;
+            if stale > tries {
+                return Err(self.err(format!(
+                    "no exchange reached every drive in {tries} cycles \
+                     (the working counter never matched): the inputs are not the drives'"
+                )));
+            }
+            self.cycle()?;
+        }
+        self.check_measured()?;
         self.lifecycle.configure()?;
         // Drives left in fault by an earlier run are reset; the others are switched off.
         let faulted = (0..AXES).any(|i| {
@@ -288,21 +442,21 @@ impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
             let r = self.drivers[i].step(self.inputs[i].statusword);
             let left = !self.drivers[i].reached();
             if let Err(e) = r.as_ref() {
-                let e = self.err(format!(
+                let e = format!(
                     "axis {}: {e} (error code 0x603F = {:#06x})",
                     i + 1,
                     self.inputs[i].error_code
-                ));
-                return Err(self.fail(e));
+                );
+                return Err(self.fail_stopping(e));
             }
             if left && !self.health.stale_feedback {
-                let e = self.err(format!(
+                let e = format!(
                     "axis {} left operation enabled: {:?} (error code 0x603F = {:#06x})",
                     i + 1,
                     self.drivers[i].state(),
                     self.inputs[i].error_code
-                ));
-                return Err(self.fail(e));
+                );
+                return Err(self.fail_stopping(e));
             }
         }
         Ok(())
@@ -312,9 +466,9 @@ impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
         if self.lifecycle.state() != Lifecycle::Active {
             return Err(self.lifecycle.refuse("quick stop"));
         }
-        let r = self.drive_all(Target::QuickStop);
+        let r = self.stop_all();
         self.lifecycle.fault();
-        r
+        r.map_err(|e| self.err(e))
     }
 
     fn cycle_health(&self) -> Option<CycleHealth> {
@@ -323,5 +477,13 @@ impl<B: ProcessBus> ServoBackend for Cia402Drives<B> {
 
     fn timing(&self) -> Option<CycleTiming> {
         self.bus.timing()
+    }
+}
+
+/// The reason of a backend fault, without the backend's name (it is added once, outside).
+fn reason(e: BackendError) -> String {
+    match e {
+        BackendError::Fault { reason, .. } => reason,
+        e => e.to_string(),
     }
 }

@@ -65,6 +65,9 @@ pub enum InjectedFault {
     LimitSwitch,
     /// The drive faults at once with this error code (0x603F), e.g. 0x2310 over-current.
     Fault(u16),
+    /// The drive ignores the quick-stop command and stays in operation enabled (a drive whose
+    /// quick stop is not configured, as one independent SubDevice simulator behaves).
+    IgnoreQuickStop,
 }
 
 /// Parameters of an emulated drive.
@@ -103,6 +106,7 @@ pub struct EmulatedDrive {
     fault_on_enable: bool,
     jammed: bool,
     limit_tripped: bool,
+    ignore_quick_stop: bool,
     lost_frames: u32,
     inputs: Inputs,
 }
@@ -126,6 +130,7 @@ impl EmulatedDrive {
             fault_on_enable: false,
             jammed: false,
             limit_tripped: false,
+            ignore_quick_stop: false,
             lost_frames: 0,
             inputs: Inputs::default(),
         };
@@ -141,6 +146,7 @@ impl EmulatedDrive {
             InjectedFault::LostFrames(n) => self.lost_frames += n,
             InjectedFault::LimitSwitch => self.limit_tripped = true,
             InjectedFault::Fault(code) => self.fault(code),
+            InjectedFault::IgnoreQuickStop => self.ignore_quick_stop = true,
         }
     }
 
@@ -272,6 +278,7 @@ impl EmulatedDrive {
             (OperationEnabled, Command::EnableOperation) => OperationEnabled,
             (OperationEnabled, Command::SwitchOn) => SwitchedOn,
             (OperationEnabled, Command::Shutdown) => ReadyToSwitchOn,
+            (OperationEnabled, Command::QuickStop) if self.ignore_quick_stop => OperationEnabled,
             (OperationEnabled, Command::QuickStop) => QuickStopActive,
             (OperationEnabled, Command::DisableVoltage) => SwitchOnDisabled,
             // Quick stop option code 6: brake on the quick-stop ramp and stay.

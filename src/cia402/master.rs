@@ -69,6 +69,11 @@ impl AxisDriver {
         }
     }
 
+    /// The exchanges every transition is given.
+    pub fn timeout_cycles(&self) -> u32 {
+        self.timeout_cycles
+    }
+
     /// The target.
     pub fn target(&self) -> Target {
         self.target
