@@ -70,6 +70,7 @@ pub mod plan;
 pub mod plant;
 pub mod platform;
 pub mod pose;
+pub mod rawsock;
 pub mod recording;
 pub mod report;
 pub mod robust;

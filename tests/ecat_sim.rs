@@ -439,3 +439,39 @@ fn a_drive_that_ignores_the_quick_stop_is_disabled_then_switched_off_and_the_err
         assert_eq!(s, want, "drive {}", i + 1);
     }
 }
+
+#[test]
+fn late_frames_within_the_pdu_timeout_are_taken_and_later_ones_are_stale() {
+    // Held 4 ms for ten cycles (the PDU timeout is 20 ms), then 25 ms for one.
+    let hold = |ms: u64, cycles: std::ops::Range<usize>| {
+        let c = chain(|_, _| {});
+        let mut at = At {
+            chain: c.clone(),
+            act: move |k: usize, ch: &mut Chain| {
+                ch.faults.delay = if cycles.contains(&k) {
+                    Duration::from_millis(ms)
+                } else {
+                    Duration::ZERO
+                };
+            },
+        };
+        let r = run_with(4.0, ethercat(&c), &mut at).expect("late frames are survivable");
+        r.supervisor.unwrap()
+    };
+    let sup = hold(4, 200..210);
+    let timing = sup.timing.unwrap();
+    assert_eq!(sup.watchdog.stale_feedback, 0, "{:?}", sup.watchdog);
+    assert!(
+        timing.round_trip_p99_ns >= 4e6 && timing.round_trip_max_ns < 20e6,
+        "{timing:?}"
+    );
+    let sup = hold(25, 200..201);
+    let timing = sup.timing.unwrap();
+    assert!(sup.trip.is_none());
+    assert!(
+        (1..=3).contains(&sup.watchdog.stale_feedback) && sup.watchdog.max_consecutive < 3,
+        "{:?}",
+        sup.watchdog
+    );
+    assert!(timing.round_trip_max_ns >= 19.5e6, "{timing:?}");
+}

@@ -238,3 +238,63 @@ fn the_link_going_down_mid_run_stops_it_by_the_watchdog() {
         "{t}"
     );
 }
+
+#[test]
+fn a_frame_later_than_the_pdu_timeout_is_stale_feedback_and_the_run_goes_on() {
+    let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some((veth, c, _served)) = bus("t") else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("sp120-veth-late-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let summary = dir.join("late.json");
+    let child = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args([
+            "run",
+            "--scenario",
+            "assets/scenarios/sinusoid.toml",
+            "--duration",
+            "8",
+            "--no-record",
+            "--backend",
+            "ethercat",
+            "--interface",
+            &veth.master,
+            "--summary",
+        ])
+        .arg(&summary)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Mid-run, the emulator holds the frame it is given for 25 ms, past the master's PDU
+    // timeout (two 10 ms periods): its reply comes back after the master gave up on it.
+    // One frame exactly: the emulator reads the delay under the same lock as it counts the
+    // frame, so the first frame counted after the delay is set is the one held.
+    std::thread::sleep(Duration::from_secs(4));
+    let before = {
+        let mut ch = c.lock().unwrap();
+        ch.faults.delay = Duration::from_millis(25);
+        ch.counts().frames
+    };
+    while c.lock().unwrap().counts().frames == before {
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    c.lock().unwrap().faults.delay = Duration::ZERO;
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let sup = &s["supervisor"];
+    assert!(sup["trip"].is_null(), "{sup}");
+    // The held frame and the ones queued behind it come back stale, never three in a row.
+    let w = &sup["watchdog"];
+    let stale = w["stale_feedback"].as_u64().unwrap();
+    assert!((1..=6).contains(&stale), "{sup}");
+    assert!(w["max_consecutive"].as_u64().unwrap() < 3, "{sup}");
+    // The master gave up on the held frame at its PDU timeout (20 ms).
+    let rt = sup["timing"]["round_trip_max_ns"].as_f64().unwrap();
+    assert!(rt >= 19.5e6, "{sup}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

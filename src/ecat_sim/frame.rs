@@ -2,8 +2,7 @@
 //! header and the datagrams, each handed to every SubDevice in bus order, with the
 //! address-increment and working-counter rules of ETG.1000.4 (5.4).
 
-/// The EtherCAT EtherType.
-pub const ETHERTYPE: u16 = 0x88A4;
+pub use crate::rawsock::ETHERTYPE;
 
 /// Ethernet (14) plus EtherCAT (2) header bytes.
 const HEADERS: usize = 16;

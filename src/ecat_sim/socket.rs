@@ -7,14 +7,13 @@
 //! it was created in.
 
 use std::io;
-use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use super::frame::ETHERTYPE;
 use super::Chain;
+use crate::rawsock::RawSocket;
 
 /// A chain served on an interface, until dropped.
 pub struct Served {
@@ -22,115 +21,26 @@ pub struct Served {
     thread: Option<JoinHandle<io::Result<()>>>,
 }
 
-fn check(r: libc::c_int, what: &str) -> io::Result<libc::c_int> {
-    if r < 0 {
-        let e = io::Error::last_os_error();
-        return Err(io::Error::new(e.kind(), format!("{what}: {e}")));
-    }
-    Ok(r)
-}
-
-/// Opens a raw EtherCAT socket on `interface`, in `netns` (a path such as
-/// `/run/netns/NAME`) when given.
-fn open(interface: &str, netns: Option<&str>) -> io::Result<OwnedFd> {
-    if let Some(ns) = netns {
-        let f = std::fs::File::open(ns)
-            .map_err(|e| io::Error::new(e.kind(), format!("network namespace {ns}: {e}")))?;
-        // SAFETY: a valid namespace file descriptor; setns affects only this thread.
-        check(
-            unsafe { libc::setns(f.as_raw_fd(), libc::CLONE_NEWNET) },
-            "setns",
-        )?;
-    }
-    let proto = (ETHERTYPE).to_be() as libc::c_int;
-    // SAFETY: plain socket(2) call; the result is checked.
-    let fd = check(
-        unsafe { libc::socket(libc::AF_PACKET, libc::SOCK_RAW, proto) },
-        "socket(AF_PACKET)",
-    )?;
-    // SAFETY: fd is a fresh, owned descriptor.
-    let fd = unsafe { OwnedFd::from_raw_fd(fd) };
-    let name = std::ffi::CString::new(interface)
-        .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "interface name"))?;
-    // SAFETY: a NUL-terminated name.
-    let index = unsafe { libc::if_nametoindex(name.as_ptr()) };
-    if index == 0 {
-        return Err(io::Error::new(
-            io::ErrorKind::NotFound,
-            format!("no interface `{interface}`"),
-        ));
-    }
-    // SAFETY: zeroed sockaddr_ll, then the fields bind(2) needs.
-    let mut addr: libc::sockaddr_ll = unsafe { std::mem::zeroed() };
-    addr.sll_family = libc::AF_PACKET as u16;
-    addr.sll_protocol = ETHERTYPE.to_be();
-    addr.sll_ifindex = index as i32;
-    // SAFETY: addr is a valid sockaddr_ll of the size given.
-    check(
-        unsafe {
-            libc::bind(
-                fd.as_raw_fd(),
-                &addr as *const libc::sockaddr_ll as *const libc::sockaddr,
-                std::mem::size_of::<libc::sockaddr_ll>() as u32,
-            )
-        },
-        "bind",
-    )?;
-    // A receive timeout, so that the loop sees its stop flag.
-    let tv = libc::timeval {
-        tv_sec: 0,
-        tv_usec: 20_000,
-    };
-    // SAFETY: a valid timeval of the size given.
-    check(
-        unsafe {
-            libc::setsockopt(
-                fd.as_raw_fd(),
-                libc::SOL_SOCKET,
-                libc::SO_RCVTIMEO,
-                &tv as *const libc::timeval as *const libc::c_void,
-                std::mem::size_of::<libc::timeval>() as u32,
-            )
-        },
-        "setsockopt(SO_RCVTIMEO)",
-    )?;
-    Ok(fd)
-}
-
-fn serve(fd: &OwnedFd, chain: &Mutex<Chain>, stop: &AtomicBool) -> io::Result<()> {
+fn serve(sock: &RawSocket, chain: &Mutex<Chain>, stop: &AtomicBool) -> io::Result<()> {
     let mut buf = vec![0u8; 2048];
+    let down = |e: &io::Error| e.raw_os_error() == Some(libc::ENETDOWN);
     while !stop.load(Ordering::Relaxed) {
-        // SAFETY: zeroed sockaddr_ll for recvfrom to fill.
-        let mut from: libc::sockaddr_ll = unsafe { std::mem::zeroed() };
-        let mut len = std::mem::size_of::<libc::sockaddr_ll>() as u32;
-        // SAFETY: buf and from are valid for the sizes given.
-        let n = unsafe {
-            libc::recvfrom(
-                fd.as_raw_fd(),
-                buf.as_mut_ptr() as *mut libc::c_void,
-                buf.len(),
-                0,
-                &mut from as *mut libc::sockaddr_ll as *mut libc::sockaddr,
-                &mut len,
-            )
-        };
-        if n < 0 {
-            let e = io::Error::last_os_error();
-            match e.kind() {
-                io::ErrorKind::WouldBlock | io::ErrorKind::Interrupted => continue,
-                // The interface went down: wait for it to come back.
-                _ if e.raw_os_error() == Some(libc::ENETDOWN) => {
-                    std::thread::sleep(Duration::from_millis(5));
-                    continue;
-                }
-                _ => return Err(e),
+        // A bounded wait, so that the loop sees its stop flag.
+        let r = match sock.recv(&mut buf, Duration::from_millis(20)) {
+            Ok(Some(r)) => r,
+            Ok(None) => continue,
+            // The interface went down: wait for it to come back.
+            Err(e) if down(&e) => {
+                std::thread::sleep(Duration::from_millis(5));
+                continue;
             }
-        }
+            Err(e) => return Err(e),
+        };
         // Our own replies, seen going out.
-        if from.sll_pkttype == libc::PACKET_OUTGOING {
+        if r.outgoing {
             continue;
         }
-        let n = n as usize;
+        let n = r.len;
         let (ok, delay) = match chain.lock() {
             Ok(mut c) => (c.process(&mut buf[..n]), c.faults.delay),
             Err(_) => return Err(io::Error::other("the chain's lock is poisoned")),
@@ -141,13 +51,9 @@ fn serve(fd: &OwnedFd, chain: &Mutex<Chain>, stop: &AtomicBool) -> io::Result<()
         if !delay.is_zero() {
             std::thread::sleep(delay);
         }
-        // SAFETY: buf holds n valid bytes.
-        let sent = unsafe { libc::send(fd.as_raw_fd(), buf.as_ptr() as *const libc::c_void, n, 0) };
-        if sent < 0 {
-            let e = io::Error::last_os_error();
-            if e.raw_os_error() != Some(libc::ENETDOWN) {
-                return Err(e);
-            }
+        match sock.send(&buf[..n]) {
+            Err(e) if !down(&e) => return Err(e),
+            _ => {}
         }
     }
     Ok(())
@@ -171,10 +77,10 @@ impl Served {
         let thread = std::thread::Builder::new()
             .name(format!("ecat-sim-{interface}"))
             .spawn(move || {
-                let fd = match open(&iface, ns.as_deref()) {
-                    Ok(fd) => {
+                let sock = match RawSocket::open(&iface, ns.as_deref()) {
+                    Ok(sock) => {
                         let _ = ready_tx.send(Ok(()));
-                        fd
+                        sock
                     }
                     Err(e) => {
                         let msg = e.to_string();
@@ -182,7 +88,7 @@ impl Served {
                         return Err(io::Error::other(msg));
                     }
                 };
-                serve(&fd, &chain, &flag)
+                serve(&sock, &chain, &flag)
             })?;
         match ready_rx.recv() {
             Ok(Ok(())) => Ok(Self {

@@ -17,7 +17,7 @@ mod link;
 mod rt;
 pub mod sim;
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use ethercrab::{MainDevice, MainDeviceConfig, PduStorage, Timeouts};
@@ -132,15 +132,18 @@ fn open(
     let task: std::pin::Pin<Box<dyn std::future::Future<Output = Result<(), String>> + Send>> =
         match link {
             Link::Interface(_) => {
-                let t = ethercrab::std::tx_rx_task(interface, tx, rx).map_err(|e| {
-                    EthercatError::Open {
+                let wire =
+                    link::RawWire::open(interface, pdu).map_err(|e| EthercatError::Open {
                         interface: interface.into(),
                         reason: e.to_string(),
-                    }
-                })?;
-                Box::pin(async move { t.await.map(|_| ()).map_err(|e| e.to_string()) })
+                    })?;
+                Box::pin(link::WireTask {
+                    tx,
+                    rx,
+                    wire: Arc::new(Mutex::new(wire)),
+                })
             }
-            Link::InProcess { wire, .. } => Box::pin(link::InProcessTask {
+            Link::InProcess { wire, .. } => Box::pin(link::WireTask {
                 tx,
                 rx,
                 wire: wire.clone(),
