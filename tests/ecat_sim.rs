@@ -205,9 +205,8 @@ fn a_working_counter_short_by_one_drive_marks_the_feedback_stale() {
     assert_eq!(sup.watchdog.stale_feedback, 2, "{:?}", sup.watchdog);
 }
 
-#[test]
-fn a_drive_fault_mid_run_quick_stops_every_axis() {
-    let c = chain(|_, _| {});
+/// Runs the sinusoid on `c` with drive 4 faulting (over-current) at cycle 300; the trip.
+fn over_current_on_axis_4_mid_run(c: &Arc<Mutex<Chain>>) -> Box<sp120::supervisor::Trip> {
     let mut at = At {
         chain: c.clone(),
         act: |k: usize, ch: &mut Chain| {
@@ -219,10 +218,16 @@ fn a_drive_fault_mid_run_quick_stops_every_axis() {
             }
         },
     };
-    let e = run_with(10.0, ethercat(&c), &mut at).expect_err("the fault stops it");
-    let SessionError::Tripped { trip, .. } = &e else {
-        panic!("{}", error_text(&e));
-    };
+    match run_with(10.0, ethercat(c), &mut at) {
+        Err(SessionError::Tripped { trip, .. }) => trip,
+        other => panic!("the fault must stop the run: {:?}", other.map(|_| ())),
+    }
+}
+
+#[test]
+fn a_drive_fault_mid_run_quick_stops_every_axis() {
+    let c = chain(|_, _| {});
+    let trip = over_current_on_axis_4_mid_run(&c);
     assert_eq!(
         trip.kind,
         sp120::supervisor::TripKind::DriveFault,
@@ -401,21 +406,7 @@ fn a_drive_that_ignores_the_quick_stop_is_disabled_then_switched_off_and_the_err
         .unwrap()
         .drive_mut()
         .inject(sp120::cia402::InjectedFault::IgnoreQuickStop);
-    let mut at = At {
-        chain: c.clone(),
-        act: |k: usize, ch: &mut Chain| {
-            if k == 300 {
-                ch.device_mut(3)
-                    .unwrap()
-                    .drive_mut()
-                    .inject(sp120::cia402::InjectedFault::Fault(0x2310));
-            }
-        },
-    };
-    let e = run_with(10.0, ethercat(&c), &mut at).expect_err("the fault stops it");
-    let SessionError::Tripped { trip, .. } = &e else {
-        panic!("{}", error_text(&e));
-    };
+    let trip = over_current_on_axis_4_mid_run(&c);
     assert!(
         trip.reason.contains("axis 4: drive fault")
             && trip.reason.contains("0x2310")

@@ -202,30 +202,33 @@ fn a_ten_second_run_over_a_veth_pair_matches_the_emulated_drives() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `sp120 run` of the sinusoid for `seconds` over `veth`, unrecorded, with `extra` flags, in
+/// the background (for a test that acts on the bus meanwhile).
+fn spawn_run(veth: &Veth, seconds: u32, extra: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args([
+            "run",
+            "--scenario",
+            "assets/scenarios/sinusoid.toml",
+            "--no-record",
+        ])
+        .args(["--duration", &seconds.to_string()])
+        .args(["--backend", "ethercat", "--interface", &veth.master])
+        .args(extra)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("sp120")
+}
+
 #[test]
 fn the_link_going_down_mid_run_stops_it_by_the_watchdog() {
     let _one = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let Some((veth, _c, _served)) = bus("l") else {
         return;
     };
-    let child = Command::new(env!("CARGO_BIN_EXE_sp120"))
-        .args([
-            "run",
-            "--scenario",
-            "assets/scenarios/sinusoid.toml",
-            "--duration",
-            "10",
-            "--no-record",
-            "--backend",
-            "ethercat",
-            "--interface",
-            &veth.master,
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_run(&veth, 10, &[]);
     // Bring-up takes well under a second; the run lasts ten.
     std::thread::sleep(Duration::from_secs(4));
     ip(&["link", "set", &veth.master, "down"]).unwrap();
@@ -248,26 +251,7 @@ fn a_frame_later_than_the_pdu_timeout_is_stale_feedback_and_the_run_goes_on() {
     let dir = std::env::temp_dir().join(format!("sp120-veth-late-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let summary = dir.join("late.json");
-    let child = Command::new(env!("CARGO_BIN_EXE_sp120"))
-        .args([
-            "run",
-            "--scenario",
-            "assets/scenarios/sinusoid.toml",
-            "--duration",
-            "8",
-            "--no-record",
-            "--backend",
-            "ethercat",
-            "--interface",
-            &veth.master,
-            "--summary",
-        ])
-        .arg(&summary)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_run(&veth, 8, &["--summary", summary.to_str().unwrap()]);
     // Mid-run, the emulator holds the frame it is given for 25 ms, past the master's PDU
     // timeout (two 10 ms periods): its reply comes back after the master gave up on it.
     // One frame exactly: the emulator reads the delay under the same lock as it counts the
