@@ -224,6 +224,7 @@ impl Scenario {
                     switch_hysteresis: c.switch_hysteresis,
                     min_dwell_s: c.min_dwell_s,
                     max_index_rate_change_per_s: c.max_index_rate_change_per_s,
+                    feedback_delay_cycles: c.feedback_delay_cycles,
                 },
                 self.force_limits_n(),
             )?),

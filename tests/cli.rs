@@ -661,6 +661,10 @@ fn safety_settings_past_what_the_platform_allows_are_refused() {
         ],
         "platform.link_joint_margin_m",
     );
+    fails_with(
+        &["config", "--set", "controller.feedback_delay_cycles=11"],
+        "controller.feedback_delay_cycles",
+    );
 }
 
 #[test]

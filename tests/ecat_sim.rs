@@ -76,6 +76,16 @@ fn run_with(
     backend: BackendChoice,
     observer: &mut dyn sp120::run::RunObserver,
 ) -> Result<RunReport, SessionError> {
+    run_tweaked(seconds, backend, observer, |_| {})
+}
+
+/// As [`run_with`], with the configuration as `tweak` leaves it.
+fn run_tweaked(
+    seconds: f64,
+    backend: BackendChoice,
+    observer: &mut dyn sp120::run::RunObserver,
+    tweak: impl FnOnce(&mut Config),
+) -> Result<RunReport, SessionError> {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/assets/scenarios/sinusoid.toml"
@@ -83,6 +93,7 @@ fn run_with(
     .unwrap();
     let mut config = Config::from_overlay_texts(&[("sinusoid.toml", &text)]).unwrap();
     config.run.duration_s = seconds;
+    tweak(&mut config);
     let platform = Platform::shipped(&config.platform).unwrap();
     let scenario = Scenario::build(config, platform).unwrap();
     let request = RunRequest {
@@ -465,4 +476,55 @@ fn late_frames_within_the_pdu_timeout_are_taken_and_later_ones_are_stale() {
         sup.watchdog
     );
     assert!(timing.round_trip_max_ns >= 19.5e6, "{timing:?}");
+}
+
+#[test]
+fn drives_that_latch_inputs_a_cycle_early_need_the_ecam_to_predict_over_that_cycle() {
+    // Inputs latched before the frame's outputs apply, as SYNC0-synchronised drives do: the
+    // feedback is one period older than on every other backend.
+    let latched = || {
+        let (_, p) = common::shipped();
+        let d = DriveDescription::shipped().unwrap();
+        sp120::backend::ethercat::sim::sp120_chain(
+            &p,
+            &d,
+            &p.cockpit.home,
+            sp120::ecat_sim::InputLatch::PreviousCycle,
+            |_, _| {},
+        )
+        .unwrap()
+    };
+    let quiet = &mut sp120::run::NoObserver;
+    let rms = |r: &RunReport| {
+        let e = r.summary.rms_attitude_error_rad;
+        [e.roll, e.pitch]
+    };
+    let same_frame = run_with(5.0, ethercat(&chain(|_, _| {})), quiet).expect("same frame");
+    // Without the setting the index misreads the master and the setpoints jump past the
+    // supervisor's acceleration limit about a second in.
+    let c = latched();
+    let e = run_tweaked(5.0, ethercat(&c), quiet, |_| {}).expect_err("it trips");
+    let SessionError::Tripped { trip, .. } = &e else {
+        panic!("{}", error_text(&e));
+    };
+    assert_eq!(
+        trip.kind,
+        sp120::supervisor::TripKind::Acceleration,
+        "{trip:?}"
+    );
+    // With it, the run is the same-frame run to within 1 %.
+    let c = latched();
+    let r = run_tweaked(5.0, ethercat(&c), quiet, |cfg| {
+        cfg.controller.feedback_delay_cycles = 1;
+    })
+    .expect("one cycle predicted");
+    let (a, b) = (rms(&r), rms(&same_frame));
+    for k in 0..2 {
+        assert!(
+            (a[k] / b[k] - 1.0).abs() < 0.01,
+            "latched {a:?} same frame {b:?}"
+        );
+    }
+    let peaks = r.supervisor.unwrap().peaks;
+    assert!(peaks.setpoint_acceleration_m_s2.value < 10.0, "{peaks:?}");
 }

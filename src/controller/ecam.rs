@@ -47,6 +47,10 @@ pub struct EcamOptions {
     /// change by this times T from one cycle to the next, so the setpoint acceleration it adds
     /// (about v dr/dt) is the same at every control rate; 0 for none (the paper's rule).
     pub max_index_rate_change_per_s: f64,
+    /// Control periods by which the measured positions are older than the cycle they arrive
+    /// in (0 when a backend returns the state after the last setpoints applied; 1 for drives
+    /// that latch their inputs before a frame's outputs apply).
+    pub feedback_delay_cycles: u32,
 }
 
 /// The paper's ECAM controller.
@@ -135,8 +139,15 @@ impl Controller for EcamController {
             let lag = (k as f64 * plan_t - t_lo).max(0.0);
             let boost = (self.options.catch_up_gain_per_s * lag).min(self.options.max_catch_up);
             let v_hat = v_plan * (1.0 + boost);
+            // The measured position is `feedback_delay_cycles` older than this cycle's start:
+            // predict over those periods too, to where the master will be at the next one.
+            let horizon = 1.0 + f64::from(self.options.feedback_delay_cycles);
             let query = TimeIndexQuery {
-                x_hat_m: predict_master_position_m(states[master].position_m, v_hat, plan_t),
+                x_hat_m: predict_master_position_m(
+                    states[master].position_m,
+                    v_hat,
+                    horizon * plan_t,
+                ),
                 v_hat_m_s: v_hat,
                 t_lo_s: t_lo,
                 t_hi_s: t_hi,

@@ -126,6 +126,9 @@ pub enum LoadModel {
     Full,
 }
 
+/// The most `controller.feedback_delay_cycles` allowed.
+pub const MAX_FEEDBACK_DELAY_CYCLES: u32 = 10;
+
 /// The `[controller]` section.
 #[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -155,6 +158,9 @@ pub struct ControllerSettings {
     pub max_catch_up: f64,
     /// Largest rate of change of the ECAM's index rate, 1/s (0: no limit).
     pub max_index_rate_change_per_s: f64,
+    /// Control periods by which the measured positions are older than the cycle they arrive
+    /// in; the ECAM predicts its master over as many more periods (0..=10).
+    pub feedback_delay_cycles: u32,
     /// The time-index solver's fallbacks.
     pub time_index: SolveOptions,
     /// The load-governed controller.
@@ -194,6 +200,15 @@ impl ControllerSettings {
             self.max_index_rate_change_per_s,
             true,
         )?;
+        if self.feedback_delay_cycles > MAX_FEEDBACK_DELAY_CYCLES {
+            return Err(InvalidSetting {
+                key: "controller.feedback_delay_cycles".into(),
+                reason: format!(
+                    "{} is more than {MAX_FEEDBACK_DELAY_CYCLES} (a bus that late is broken, not slow)",
+                    self.feedback_delay_cycles
+                ),
+            });
+        }
         self.time_index.validate().map_err(|e| InvalidSetting {
             key: "controller.time_index".into(),
             reason: e.to_string(),
