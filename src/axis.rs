@@ -45,6 +45,10 @@ pub struct AxisState {
     pub force_n: f64,
     /// Status flags.
     pub flags: AxisFlags,
+    /// Control periods since these values were measured: 0 when they are this cycle's; n
+    /// after n exchanges in a row that did not reach the drive (its last measurement is
+    /// repeated), so that a controller can predict over the gap.
+    pub age_cycles: u32,
 }
 
 /// The six axis states of one cycle.

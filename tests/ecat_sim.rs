@@ -195,7 +195,11 @@ fn lost_frames_are_counted_as_stale_feedback_and_the_run_goes_on() {
     let r = run_with(6.0, ethercat(&c), &mut at).expect("two lost frames are survivable");
     let sup = r.supervisor.unwrap();
     assert!(sup.trip.is_none());
-    assert!(sup.watchdog.stale_feedback >= 2, "{:?}", sup.watchdog);
+    // A lost frame holds its bus cycle to the PDU timeout. The control cycle then gets that
+    // cycle's stale inputs, or, when the bus thread has run its next cycle by the time it
+    // reads, fresh ones late: either way the watchdog sees it.
+    let w = &sup.watchdog;
+    assert!(w.stale_feedback + w.missed_deadlines >= 2, "{w:?}");
     assert_eq!(c.lock().unwrap().counts().lost, 2);
 }
 
@@ -527,4 +531,29 @@ fn drives_that_latch_inputs_a_cycle_early_need_the_ecam_to_predict_over_that_cyc
     }
     let peaks = r.supervisor.unwrap().peaks;
     assert!(peaks.setpoint_acceleration_m_s2.value < 10.0, "{peaks:?}");
+}
+
+#[test]
+fn stale_feedback_is_predicted_over_and_does_not_shake_the_ecam() {
+    // Two exchanges in a row reach no drive (working counter 0): the ECAM sees the last fresh
+    // positions twice. Read as this cycle's, they made its index misread the master: at
+    // cycle 180 the setpoints passed 20 m/s^2 (a trip), at 300 they reached 19.4, against the
+    // run's own 8.7. With their age predicted over, the run is undisturbed.
+    for at_k in [180usize, 300] {
+        let c = chain(|_, _| {});
+        let mut at = At {
+            chain: c.clone(),
+            act: move |k: usize, ch: &mut Chain| {
+                for d in 0..6 {
+                    ch.device_mut(d).unwrap().faults.ignore_process_data =
+                        (at_k..at_k + 2).contains(&k);
+                }
+            },
+        };
+        let r = run_with(5.0, ethercat(&c), &mut at).expect("two stale cycles are survivable");
+        let sup = r.supervisor.unwrap();
+        assert_eq!(sup.watchdog.stale_feedback, 2, "{:?}", sup.watchdog);
+        let peak = sup.peaks.setpoint_acceleration_m_s2.value;
+        assert!(peak < 9.0, "stale at cycle {at_k}: peak {peak} m/s^2");
+    }
 }

@@ -74,6 +74,8 @@ pub struct Cia402Drives<B: ProcessBus> {
     in_bytes: [Vec<u8>; AXES],
     inputs: [Inputs; AXES],
     health: CycleHealth,
+    /// Exchanges in a row whose feedback was stale.
+    stale_run: u32,
 }
 
 impl<B: ProcessBus> Cia402Drives<B> {
@@ -97,6 +99,7 @@ impl<B: ProcessBus> Cia402Drives<B> {
             outputs: Default::default(),
             inputs: Default::default(),
             health: CycleHealth::default(),
+            stale_run: 0,
         }
     }
 
@@ -128,6 +131,11 @@ impl<B: ProcessBus> Cia402Drives<B> {
             .bus
             .exchange(&self.out_bytes, &mut self.in_bytes)
             .map_err(|e| self.err(e.to_string()))?;
+        self.stale_run = if self.health.stale_feedback {
+            self.stale_run.saturating_add(1)
+        } else {
+            0
+        };
         for i in 0..AXES {
             self.inputs[i] = self
                 .mapping
@@ -275,6 +283,7 @@ impl<B: ProcessBus> Cia402Drives<B> {
                     command_saturated: false,
                     fault: matches!(state, DriveState::Fault | DriveState::FaultReactionActive),
                 },
+                age_cycles: self.stale_run,
             }
         })
     }

@@ -139,9 +139,11 @@ impl Controller for EcamController {
             let lag = (k as f64 * plan_t - t_lo).max(0.0);
             let boost = (self.options.catch_up_gain_per_s * lag).min(self.options.max_catch_up);
             let v_hat = v_plan * (1.0 + boost);
-            // The measured position is `feedback_delay_cycles` older than this cycle's start:
-            // predict over those periods too, to where the master will be at the next one.
-            let horizon = 1.0 + f64::from(self.options.feedback_delay_cycles);
+            // The measured position is `feedback_delay_cycles` older than this cycle's start,
+            // and older still after exchanges that did not reach the drive: predict over
+            // those periods too, to where the master will be at the next cycle.
+            let age = self.options.feedback_delay_cycles + states[master].age_cycles;
+            let horizon = 1.0 + f64::from(age);
             let query = TimeIndexQuery {
                 x_hat_m: predict_master_position_m(
                     states[master].position_m,

@@ -104,6 +104,8 @@ impl AxisBank {
             velocity_m_s: self.velocity_m_s[i],
             force_n: self.force_n[i],
             flags: self.flags[i],
+            // A simulated plant's state is always this cycle's.
+            age_cycles: 0,
         }))
     }
 
