@@ -10,7 +10,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use ethercrab::subdevice_group::{DcConfiguration, HasDc, NoDc, Op};
+use ethercrab::subdevice_group::{DcConfiguration, HasDc, NoDc, Op, PreOpPdi};
 use ethercrab::{DcSync, DefaultLock, MainDevice, SubDeviceGroup};
 use futures_lite::future::block_on;
 
@@ -380,10 +380,20 @@ async fn bring_up(
                 sd.set_dc_sync(DcSync::Sync0);
             }
         }
-        let group = group
-            .into_pre_op_pdi(md)
-            .await
-            .map_err(|e| format!("PRE-OP (PDI): {e}"))?;
+    }
+    let group = group
+        .into_pre_op_pdi(md)
+        .await
+        .map_err(|e| format!("PRE-OP (PDI): {e}"))?;
+    let run = Bringup {
+        md,
+        d,
+        period_s,
+        shared,
+        ready,
+        addresses: &addresses,
+    };
+    if dc {
         let period = Duration::from_secs_f64(period_s);
         let group = group
             .configure_dc_sync(
@@ -397,29 +407,50 @@ async fn bring_up(
             )
             .await
             .map_err(|e| format!("distributed clocks: {e}"))?;
-        let group = match group.into_safe_op(md).await {
-            Ok(g) => g,
-            Err(e) => return Err(refused(md, d, &addresses, "PRE-OP -> SAFE-OP", e).await),
-        };
-        let group = match group.request_into_op(md).await {
-            Ok(g) => g,
-            Err(e) => return Err(refused(md, d, &addresses, "SAFE-OP -> OP", e).await),
-        };
-        cycle(md, group, d, period_s, shared, ready, &addresses).await
+        run.run_in_op(group).await
     } else {
-        let group = match group.into_safe_op(md).await {
-            Ok(g) => g,
-            Err(e) => return Err(refused(md, d, &addresses, "PRE-OP -> SAFE-OP", e).await),
-        };
-        let group = match group.request_into_op(md).await {
-            Ok(g) => g,
-            Err(e) => return Err(refused(md, d, &addresses, "SAFE-OP -> OP", e).await),
-        };
-        cycle(md, group, d, period_s, shared, ready, &addresses).await
+        run.run_in_op(group).await
     }
 }
 
-/// A failed transition, with what each drive's AL status says.
+/// What the bring-up's last steps and the cycle need, whichever clocks the group runs on.
+struct Bringup<'a> {
+    md: &'a MainDevice<'static>,
+    d: &'a DriveDescription,
+    period_s: f64,
+    shared: &'a Shared,
+    ready: &'a std::sync::mpsc::Sender<Result<(), String>>,
+    addresses: &'a [u16],
+}
+
+impl Bringup<'_> {
+    /// PRE-OP -> SAFE-OP -> OP, naming a drive that refuses, then the cycle until stopped.
+    async fn run_in_op<DC>(&self, group: Group<PreOpPdi, DC>) -> Result<(), String>
+    where
+        Group<Op, DC>: Exchange,
+    {
+        let (md, d, addresses) = (self.md, self.d, self.addresses);
+        let group = match group.into_safe_op(md).await {
+            Ok(g) => g,
+            Err(e) => return Err(refused(md, d, addresses, "PRE-OP -> SAFE-OP", e).await),
+        };
+        let group = match group.request_into_op(md).await {
+            Ok(g) => g,
+            Err(e) => return Err(refused(md, d, addresses, "SAFE-OP -> OP", e).await),
+        };
+        cycle(
+            md,
+            group,
+            d,
+            self.period_s,
+            self.shared,
+            self.ready,
+            addresses,
+        )
+        .await
+    }
+}
+
 async fn refused(
     md: &MainDevice<'static>,
     d: &DriveDescription,
