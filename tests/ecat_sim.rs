@@ -557,3 +557,14 @@ fn stale_feedback_is_predicted_over_and_does_not_shake_the_ecam() {
         assert!(peak < 9.0, "stale at cycle {at_k}: peak {peak} m/s^2");
     }
 }
+
+#[test]
+fn drives_without_distributed_clocks_come_up_and_run_on_the_host_clock() {
+    let c = chain(|_, e| e.dc = false);
+    let r = run(2.0, ethercat(&c)).expect("a bus without DC runs");
+    let sup = r.supervisor.unwrap();
+    let timing = sup.timing.unwrap();
+    assert!(!timing.distributed_clocks, "{timing:?}");
+    assert_eq!(timing.working_counter_errors, 0, "{timing:?}");
+    assert!(sup.trip.is_none());
+}
