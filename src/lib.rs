@@ -59,6 +59,7 @@ pub mod config;
 pub mod controller;
 pub mod cueing;
 pub mod ecat_sim;
+pub mod fidelity;
 pub mod kinematics;
 pub mod live;
 pub mod loads;

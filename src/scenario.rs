@@ -10,7 +10,7 @@ use crate::cam::{select_method, CamError, MethodDecision};
 use crate::config::{Config, ConfigError, ConfigSources};
 use crate::controller::{
     Controller, ControllerError, ControllerKind, EcamController, EcamOptions, GovernedController,
-    IndependentController, LoadPredictor,
+    IndependentController, LoadPredictor, PayloadEstimate,
 };
 use crate::motion::ground::ProcessingReport;
 use crate::motion::{
@@ -145,10 +145,21 @@ impl Scenario {
             duration,
         )?;
         let cam = choose_cam(&config, &plan)?;
+        let (platform, plan) = (Arc::new(platform), SharedPlan::new(plan));
+        let mut config = config;
+        if config.servo.force_limit_fraction > 0.0 {
+            let limit = force_limit_of_fraction(&config, &platform, &plan)?;
+            notes.push(format!(
+                "servo.force_limit_fraction = {}: F_max = {:.1} N, {:.1} N the plan's peak \
+                 predicted load",
+                config.servo.force_limit_fraction, limit.force_limit_n, limit.peak_load_n
+            ));
+            config.servo.force_limit_n = limit.force_limit_n;
+        }
         Ok(Self {
             config,
-            platform: Arc::new(platform),
-            plan: SharedPlan::new(plan),
+            platform,
+            plan,
             controller,
             cam,
             ground_motion,
@@ -193,15 +204,21 @@ impl Scenario {
         [self.config.servo.force_limit_n; AXES]
     }
 
-    /// A controller of the given kind for this scenario.
+    /// A controller of the given kind for this scenario, its load prediction carrying
+    /// `[controller] payload_model_kg`.
     pub fn controller(&self, kind: ControllerKind) -> Result<Box<dyn Controller>, ScenarioError> {
-        let predictor = LoadPredictor::new(
+        let c = &self.config.controller;
+        let mut predictor = LoadPredictor::new(
             self.platform.clone(),
             self.plan.clone(),
             &self.config.kinematics,
-            self.config.controller.load_model,
-        );
-        let c = &self.config.controller;
+            c.load_model,
+        )
+        .with_payload_kg(c.payload_model_kg);
+        if c.payload_estimate == PayloadEstimate::Online {
+            predictor = predictor
+                .with_online_estimate(c.payload_estimate_time_s, self.config.run.control_period_s);
+        }
         Ok(match kind {
             ControllerKind::Independent => Box::new(IndependentController::new(predictor)),
             ControllerKind::Governed => Box::new(GovernedController::new(
@@ -225,6 +242,7 @@ impl Scenario {
                     min_dwell_s: c.min_dwell_s,
                     max_index_rate_change_per_s: c.max_index_rate_change_per_s,
                     feedback_delay_cycles: c.feedback_delay_cycles,
+                    deflection_time_s: c.deflection_estimate_s,
                 },
                 self.force_limits_n(),
             )?),
@@ -320,6 +338,65 @@ impl Scenario {
             self.config.supervisor,
         )?)
     }
+}
+
+/// `servo.force_limit_fraction` resolved on a plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResolvedForceLimit {
+    /// F_max (N).
+    pub force_limit_n: f64,
+    /// The plan's peak predicted axis load on the nominal platform (N).
+    pub peak_load_n: f64,
+}
+
+/// F_max as `servo.force_limit_fraction` of the plan's peak predicted load on the nominal
+/// platform; refused when it is below what the weights alone need at some planned pose (no
+/// controller could then hold the platform up).
+pub fn force_limit_of_fraction(
+    config: &Config,
+    platform: &Arc<Platform>,
+    plan: &SharedPlan,
+) -> Result<ResolvedForceLimit, ScenarioError> {
+    let predictor = LoadPredictor::new(
+        platform.clone(),
+        plan.clone(),
+        &config.kinematics,
+        config.controller.load_model,
+    );
+    let (len, period) = {
+        let p = plan.read();
+        (p.len(), p.period_s())
+    };
+    let (mut peak, mut weight) = (0.0_f64, (0.0_f64, 0, 0.0));
+    for k in 0..len {
+        let t = k as f64 * period;
+        let (g, d) = predictor.static_and_motion_loads_at(t)?;
+        for i in 0..AXES {
+            peak = peak.max((g[i] + d[i]).abs());
+            if g[i].abs() > weight.0 {
+                weight = (g[i].abs(), i, t);
+            }
+        }
+    }
+    let fraction = config.servo.force_limit_fraction;
+    let limit = fraction * peak;
+    if limit <= weight.0 {
+        return Err(ConfigError::from(crate::settings::InvalidSetting {
+            key: "servo.force_limit_fraction".into(),
+            reason: format!(
+                "{fraction} of the plan's peak predicted load {peak:.1} N is {limit:.1} N, not \
+                 above the {:.1} N the weights alone need on axis {} at t = {:.2} s",
+                weight.0,
+                weight.1 + 1,
+                weight.2
+            ),
+        })
+        .into());
+    }
+    Ok(ResolvedForceLimit {
+        force_limit_n: limit,
+        peak_load_n: peak,
+    })
 }
 
 type Source = (Box<dyn MotionSource>, Option<ProcessingReport>);

@@ -42,6 +42,9 @@ pub struct ServoParams {
     pub command_limit_v: f64,
     /// F_max: the force (current) limit of the axis (N).
     pub force_limit_n: f64,
+    /// When above 0, F_max is this fraction of the plan's peak predicted axis load on the
+    /// nominal platform, resolved into `force_limit_n` when the scenario is built.
+    pub force_limit_fraction: f64,
     /// Add the velocity offset to the command (CSP velocity feed-forward).
     pub velocity_feedforward: bool,
     /// Add the force offset to the command (CSP torque feed-forward).
@@ -95,6 +98,17 @@ impl ServoParams {
         positive("servo.lead_screw_pitch_m", self.lead_screw_pitch_m, false)?;
         positive("servo.command_limit_v", self.command_limit_v, false)?;
         positive("servo.force_limit_n", self.force_limit_n, false)?;
+        positive(
+            "servo.force_limit_fraction",
+            self.force_limit_fraction,
+            true,
+        )?;
+        if self.force_limit_fraction > 100.0 {
+            return Err(crate::settings::invalid(
+                "servo.force_limit_fraction",
+                "must be at most 100 (a limit 100 times the peak load never binds)",
+            ));
+        }
         Ok(())
     }
 }
@@ -176,6 +190,7 @@ mod tests {
             lead_screw_pitch_m: 0.01,
             command_limit_v: 10.0,
             force_limit_n: 2000.0,
+            force_limit_fraction: 0.0,
             velocity_feedforward: true,
             force_feedforward: true,
         }

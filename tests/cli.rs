@@ -836,3 +836,66 @@ fn view_serves_on_an_ipv6_loopback_bind() {
     );
     assert!(grpc, "the gRPC server listens on [::1]");
 }
+
+#[test]
+fn every_fidelity_payload_and_amplitude_key_is_range_checked_by_name() {
+    for (set, needle) in [
+        (
+            "fidelity.spectrum_band_hz=[20.0, 1.3]",
+            "fidelity.spectrum_band_hz",
+        ),
+        ("fidelity.spectrum_points=1", "fidelity.spectrum_points"),
+        (
+            "fidelity.spectrum_tolerance=[1.0, 0.3]",
+            "fidelity.spectrum_tolerance",
+        ),
+        ("fidelity.spectrum_damping=nan", "fidelity.spectrum_damping"),
+        (
+            "fidelity.min_target_rms_m_s2=0",
+            "fidelity.min_target_rms_m_s2",
+        ),
+        (
+            "servo.force_limit_fraction=-0.5",
+            "servo.force_limit_fraction",
+        ),
+        (
+            "servo.force_limit_fraction=1000",
+            "servo.force_limit_fraction",
+        ),
+        ("servo.force_limit_fraction=0.1", "weights alone"),
+        (
+            "controller.payload_model_kg=-1",
+            "controller.payload_model_kg",
+        ),
+        (
+            "controller.payload_model_kg=1e9",
+            "controller.payload_model_kg",
+        ),
+        (
+            "controller.payload_estimate=\"sometimes\"",
+            "payload_estimate",
+        ),
+        (
+            "controller.payload_estimate_time_s=0",
+            "controller.payload_estimate_time_s",
+        ),
+        (
+            "controller.deflection_estimate_s=-1",
+            "controller.deflection_estimate_s",
+        ),
+        (
+            "controller.governor.max_lag_s=inf",
+            "controller.governor.max_lag_s",
+        ),
+        ("motion.ground_motion.max_scale=0.5", "max_scale"),
+        (
+            "motion.ground_motion.velocity_fraction=0",
+            "velocity_fraction",
+        ),
+    ] {
+        fails_with(
+            &["run", "--no-record", "--duration", "1", "--set", set],
+            needle,
+        );
+    }
+}

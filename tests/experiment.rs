@@ -307,3 +307,43 @@ fn readme_table3_is_these_runs(reports: &[sp120::session::RunReport]) {
         expected.join("\n")
     );
 }
+
+/// The 45 s cut at 1000 N with 100 kg on the simulated cockpit, the controller believing
+/// `model` (`payload_model_kg` and `payload_estimate`). On the rapier plant: the model plant's
+/// links are massless, unlike the prediction's, which would bias any estimate by their weight.
+fn with_payload(model: &str) -> Scenario {
+    let overlay = format!(
+        "[plant]\nkind = \"rapier\"\npayload_kg = 100.0\n[servo]\nforce_limit_n = 1000.0\n\
+         [controller]\n{model}\n"
+    );
+    let config = chichi_with(&[("the 45 s cut", CUT), ("the payload", &overlay)]).expect("config");
+    let platform = Platform::shipped(&config.platform).expect("platform");
+    Scenario::build(config, platform).expect("scenario")
+}
+
+#[test]
+fn the_online_payload_estimate_finds_the_plants_payload_and_tracks_as_if_known() {
+    let known = common::run_summary(
+        &with_payload("payload_model_kg = 100.0"),
+        ControllerKind::Switching,
+    );
+    assert_eq!(known.payload_estimate_kg, None);
+    for start in ["0.0", "200.0"] {
+        let online = common::run_summary(
+            &with_payload(&format!(
+                "payload_model_kg = {start}\npayload_estimate = \"online\""
+            )),
+            ControllerKind::Switching,
+        );
+        // The truth is the plant's 100 kg, which the estimate never sees.
+        let kg = online.payload_estimate_kg.expect("an online estimate");
+        assert!((kg - 100.0).abs() < 5.0, "from {start} kg: {kg} kg");
+        let (a, b) = (online.rms_attitude_error_rad, known.rms_attitude_error_rad);
+        for (x, y) in [(a.roll, b.roll), (a.pitch, b.pitch), (a.yaw, b.yaw)] {
+            assert!(
+                (x / y - 1.0).abs() < 0.05,
+                "from {start} kg: {x:e} vs known {y:e}"
+            );
+        }
+    }
+}

@@ -31,6 +31,7 @@ fn options() -> GroundMotionOptions {
         scaling: ScalingLaw::Amplitude,
         interpolation: Interpolation::CubicSpline,
         scale_fraction: 1.0,
+        max_scale: 1.0,
     }
 }
 

@@ -129,10 +129,10 @@ fn a_short_run_decodes_with_every_entity_cycle_and_switch() {
             })
             .count()
     };
-    assert_eq!(under("view/", None), 10, "{bp:#?}");
+    assert_eq!(under("view/", None), 11, "{bp:#?}");
     assert_eq!(under("container/", None), 3, "{bp:#?}");
-    assert_eq!(under("view/", Some("ViewContents")), 10);
-    assert_eq!(under("view/", Some("TimeAxis")), 7);
+    assert_eq!(under("view/", Some("ViewContents")), 11);
+    assert_eq!(under("view/", Some("TimeAxis")), 8);
     assert_eq!(under("view/", Some("TextLogRows")), 1);
     assert_eq!(under("view/", Some("ScalarAxis")), 1);
     for e in [

@@ -108,7 +108,8 @@ fn rows_do_not_depend_on_jobs_or_shards() {
         .unwrap_err()
         .to_string();
     assert!(
-        missing.contains("6 of 12 points are missing") && missing.contains("1, 3, 5"),
+        // A shard holds whole cells (3 controllers each): part 1 has cells 1 and 3.
+        missing.contains("6 of 12 points are missing") && missing.contains("3, 4, 5, 9"),
         "{missing}"
     );
     // The manifest holds the spec, the base configuration and the version.
@@ -245,7 +246,8 @@ fn a_bad_spec_is_refused_before_any_run_naming_what_is_wrong() {
 
 #[test]
 fn the_report_computes_the_ratios_by_hand_from_runs_csv_alone() {
-    // Three records; fixed:1 is best on R1 and R3, fixed:2 on R2; switching trips on R3.
+    // Three records; fixed:1 is best on R1, fixed:2 on R2; on R3 switching trips at cycle 500,
+    // where the fixed masters' errors over their first 500 cycles are 3 and 6 (their horizons).
     let dir = scratch("report");
     let axes = vec![(
         "servo.force_limit_n".to_string(),
@@ -255,34 +257,32 @@ fn the_report_computes_the_ratios_by_hand_from_runs_csv_alone() {
     let width = header.split(',').count();
     let col = |name: &str| header.split(',').position(|h| h == name).unwrap();
     let mut csv = format!("{header}\n");
+    // (record, controller, outcome, cycles, attitude, the attitude over the first 500 cycles)
     let runs = [
-        ("R1", "switching", Some(1.0)),
-        ("R1", "fixed:1", Some(2.0)),
-        ("R1", "fixed:2", Some(4.0)),
-        ("R2", "switching", Some(1.0)),
-        ("R2", "fixed:1", Some(4.0)),
-        ("R2", "fixed:2", Some(2.0)),
-        ("R3", "switching", None),
-        ("R3", "fixed:1", Some(2.0)),
-        ("R3", "fixed:2", Some(2.0)),
+        ("R1", "switching", "completed", 1000, 1.0, None),
+        ("R1", "fixed:1", "completed", 1000, 2.0, None),
+        ("R1", "fixed:2", "completed", 1000, 4.0, None),
+        ("R2", "switching", "completed", 1000, 1.0, None),
+        ("R2", "fixed:1", "completed", 1000, 4.0, None),
+        ("R2", "fixed:2", "completed", 1000, 2.0, None),
+        ("R3", "switching", "tripped", 500, 1.0, None),
+        ("R3", "fixed:1", "completed", 1000, 2.0, Some(3.0)),
+        ("R3", "fixed:2", "completed", 1000, 2.0, Some(6.0)),
     ];
-    for (i, (record, controller, score)) in runs.iter().enumerate() {
+    for (i, (record, controller, outcome, cycles, score, early)) in runs.iter().enumerate() {
         let mut cells = vec![String::new(); width];
         cells[0] = i.to_string();
         cells[1] = record.to_string();
         cells[2] = controller.to_string();
         cells[3] = "700.0".into();
-        match score {
-            Some(s) => {
-                cells[col("outcome")] = "completed".into();
-                cells[col("rms_roll_rad")] = format!("{s:e}");
-                cells[col("rms_pitch_rad")] = "0e0".into();
-                cells[col("rms_yaw_rad")] = "0e0".into();
-            }
-            None => {
-                cells[col("outcome")] = "tripped".into();
-                cells[col("error")] = "\"safety stop, axis 2\"".into();
-            }
+        cells[col("outcome")] = outcome.to_string();
+        cells[col("cycles")] = cycles.to_string();
+        cells[col("rms_roll_rad")] = format!("{score:e}");
+        cells[col("rms_pitch_rad")] = "0e0".into();
+        cells[col("rms_yaw_rad")] = "0e0".into();
+        cells[col("rms_translation_wallclock_m")] = format!("{:e}", 1e-3 * score);
+        if let Some(e) = early {
+            cells[col("horizons")] = format!("500 {e:e} 0 0 {:e} 0 0 - - -", 1e-3 * e);
         }
         csv.push_str(&cells.join(","));
         csv.push('\n');
@@ -290,17 +290,25 @@ fn the_report_computes_the_ratios_by_hand_from_runs_csv_alone() {
     std::fs::write(dir.join("runs.csv"), csv).unwrap();
     let md = sp120::study::report(&dir).unwrap();
     assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), md);
-    let row = md.lines().find(|l| l.starts_with("| switching |")).unwrap();
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| switching | attitude |"))
+        .unwrap();
     let entries: Vec<&str> = row.split(" | ").collect();
-    // Oracle: 2 on every record, so 0.5, 0.5 and a loss: median 0.5, two of three won.
+    // Leave-one-out: on R1 the others pick fixed:2 (4), on R2 fixed:1 (4), on R3 (a tie of
+    // medians) fixed:1, judged over switching's 500 cycles (3): 0.25, 0.25, 0.333; the median
+    // 0.25, three wins, the sign test 2 / 2^3.
     assert!(
-        entries[1].starts_with("0.500 [") && entries[1].ends_with("(2/3)"),
+        entries[2].starts_with("0.250 [") && entries[2].ends_with("3/0/0 p=0.250"),
         "{row}"
     );
-    // Median fixed: 3, 3, 2: ratios 1/3, 1/3, loss.
-    assert!(entries[2].starts_with("0.333 ["), "{row}");
-    // Leave-one-out: on R1 the others pick fixed:2 (4), on R2 fixed:1 (4): 0.25, 0.25, loss.
-    assert!(entries[3].starts_with("0.250 ["), "{row}");
+    // Oracle: 2 on R1 and R2; on R3 fixed:1 again, 3 over the common horizon: 0.5, 0.5, 0.333.
+    assert!(entries[3].starts_with("0.500 ["), "{row}");
+    // The trip is its own table: only switching tripped, on one record of three.
+    assert!(
+        md.contains("| switching | leave-one-out fixed | 0 | 1 | 0 | 2 | 1.000 |"),
+        "{md}"
+    );
     assert!(md.contains("switching 1"), "{md}");
 }
 
@@ -387,9 +395,11 @@ fn the_report_draws_the_regime_map_and_the_scatter_when_force_and_amplitude_vary
                 cells[col("motion.ground_motion.scale_fraction")] = "1.0".into();
                 cells[col("servo.force_limit_n")] = force.into();
                 cells[col("outcome")] = "completed".into();
+                cells[col("cycles")] = "1000".into();
                 cells[col("rms_roll_rad")] = format!("{score:e}");
                 cells[col("rms_pitch_rad")] = "0e0".into();
                 cells[col("rms_yaw_rad")] = "0e0".into();
+                cells[col("rms_translation_wallclock_m")] = format!("{:e}", 1e-3 * score);
                 csv.push_str(&cells.join(","));
                 csv.push('\n');
                 i += 1;
@@ -455,24 +465,222 @@ fn record_writes_one_readable_recording_per_point() {
     }
 }
 
+/// The committed studies of the README: each with its spec and rows.
+const VERDICT: [&str; 4] = ["nominal", "payload", "mechanism", "governed"];
+
 #[test]
-fn the_committed_regime_report_regenerates_from_its_runs_csv_alone() {
-    // What the README quotes: the report of the shipped runs.csv, rewritten by this build.
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/studies/regime");
-    let dir = scratch("regime-again");
-    std::fs::copy(shipped.join("runs.csv"), dir.join("runs.csv")).unwrap();
-    let md = sp120::study::report(&dir).unwrap();
-    assert_eq!(
-        md,
-        std::fs::read_to_string(shipped.join("report.md")).unwrap()
-    );
-    for figure in [
-        "regime_switching.png",
-        "regime_governed.png",
-        "scatter_records.png",
-    ] {
-        assert!(md.contains(&format!("![{figure}]")), "{figure}");
-        assert!(dir.join(figure).is_file());
+fn the_committed_verdict_reports_regenerate_from_their_runs_csv_alone() {
+    // What the README quotes: the report of each shipped runs.csv, rewritten by this build.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/studies/verdict");
+    for stage in VERDICT {
+        let shipped = root.join(stage);
+        if !shipped.join("runs.csv").exists() {
+            continue;
+        }
+        let dir = scratch(&format!("verdict-{stage}"));
+        for f in ["runs.csv", "study.json"] {
+            std::fs::copy(shipped.join(f), dir.join(f)).unwrap();
+        }
+        let md = sp120::study::report(&dir).unwrap();
+        assert_eq!(
+            md,
+            std::fs::read_to_string(shipped.join("report.md")).unwrap(),
+            "{stage}: report.md is stale: `sp120 study report assets/studies/verdict/{stage}`"
+        );
+        // Every point of the spec is in its rows, each once.
+        let study = Study::read(
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("assets/studies/verdict-{stage}.toml")),
+        )
+        .unwrap();
+        assert_eq!(rows(&shipped).len(), study.points_len(), "{stage}");
     }
-    assert_eq!(md.matches("\n## ").count(), 30);
+}
+
+#[test]
+fn the_readme_findings_are_what_the_committed_runs_say() {
+    // Each block between `<!-- findings: ARGS -->` and `<!-- end findings -->` is the output of
+    // `sp120 study ARGS` on the committed rows.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let mut blocks = 0;
+    for part in readme.split("<!-- findings: ").skip(1) {
+        let (args, rest) = part.split_once(" -->\n").unwrap();
+        let quoted = rest.split("<!-- end findings -->").next().unwrap();
+        let words: Vec<String> = shell_words(args);
+        let out = Command::new(env!("CARGO_BIN_EXE_sp120"))
+            .current_dir(root)
+            .arg("study")
+            .args(&words)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            quoted.trim(),
+            String::from_utf8_lossy(&out.stdout).trim(),
+            "README block `{args}` is stale"
+        );
+        blocks += 1;
+    }
+    assert!(blocks >= 1, "README.md has no findings blocks");
+    // A ratio or p-value the prose around the blocks quotes (a number with three decimals) is
+    // one the blocks print.
+    let section = readme
+        .split("### What the verdict study found")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("README.md has the verdict findings");
+    let (mut prose, mut printed) = (String::new(), String::new());
+    for (i, part) in section.split("<!-- findings: ").enumerate() {
+        let (block, rest) = if i == 0 {
+            ("", part)
+        } else {
+            part.split_once("<!-- end findings -->").unwrap()
+        };
+        printed.push_str(block);
+        prose.push_str(rest);
+    }
+    let quoted: Vec<&str> = prose
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter(|w| {
+            w.split_once('.')
+                .is_some_and(|(_, d)| d.len() >= 3 && d[..3].bytes().all(|b| b.is_ascii_digit()))
+        })
+        .collect();
+    for q in quoted {
+        assert!(
+            printed.contains(q),
+            "README findings quote {q}, which no block prints"
+        );
+    }
+}
+
+/// Words split on spaces, with single quotes grouping.
+fn shell_words(text: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    let (mut word, mut quoted) = (String::new(), false);
+    for c in text.chars() {
+        match c {
+            '\'' => quoted = !quoted,
+            ' ' if !quoted => {
+                if !word.is_empty() {
+                    words.push(std::mem::take(&mut word));
+                }
+            }
+            c => word.push(c),
+        }
+    }
+    if !word.is_empty() {
+        words.push(word);
+    }
+    words
+}
+
+/// Two development records replayed filling the workspace, motors sized at `fraction` of each
+/// record's peak load, a following-error window of `window_m`, five controllers on the model
+/// plant: the supervisor stops them at different times.
+fn tripping_spec(dir: &Path, fraction: f64, window_m: f64) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = format!(
+        "scenario = \"{}\"\ncontrollers = [\"switching\", \"fixed:1\", \"fixed:2\", \
+         \"independent\", \"governed\"]\n[records]\ndir = \"{}\"\nrsn = [68, 1158]\n[axes]\n\
+         \"plant.kind\" = [\"model\"]\n\"run.duration_s\" = [30.0]\n\
+         \"motion.ground_motion.max_scale\" = [20.0]\n\
+         \"servo.force_limit_fraction\" = [{fraction:?}]\n\
+         \"supervisor.following_error_m\" = [{window_m:?}]\n",
+        root.join("assets/scenarios/chichi.toml").display(),
+        root.join("assets/ground_motions/dev").display(),
+    );
+    let path = dir.join("trips.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn every_run_is_judged_over_each_shorter_run_of_its_cell_and_trips_are_paired() {
+    let dir = scratch("trips");
+    let study = Study::read(&tripping_spec(&dir, 0.5, 0.01)).unwrap();
+    let out = dir.join("out");
+    study.run(&options(&out, 2), &|_| {}).unwrap();
+    let text = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (rec, outcome, cycles, horizons, scale, force) = (
+        col("record"),
+        col("outcome"),
+        col("cycles"),
+        col("horizons"),
+        col("scale"),
+        col("force_limit_n"),
+    );
+    // Quoted error texts hold commas: split on the cells before them only.
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| {
+            let mut cells = Vec::new();
+            let (mut cell, mut quoted) = (String::new(), false);
+            for c in l.chars() {
+                match c {
+                    '"' => quoted = !quoted,
+                    ',' if !quoted => cells.push(std::mem::take(&mut cell)),
+                    c => cell.push(c),
+                }
+            }
+            cells.push(cell);
+            cells
+        })
+        .collect();
+    assert_eq!(rows.len(), 10);
+    let tripped = rows.iter().filter(|r| r[outcome] == "tripped").count();
+    assert!(tripped >= 2, "{tripped} trips: the spec must make some");
+    for r in &rows {
+        // Amplified records, and the force limit resolved in newtons.
+        assert!(r[scale].parse::<f64>().unwrap() > 1.0, "{r:?}");
+        assert!(r[force].parse::<f64>().unwrap() > 100.0, "{r:?}");
+        let own: usize = r[cycles].parse().unwrap();
+        let mut shorter: Vec<usize> = rows
+            .iter()
+            .filter(|o| o[rec] == r[rec])
+            .map(|o| o[cycles].parse::<usize>().unwrap())
+            .filter(|n| *n < own)
+            .collect();
+        shorter.sort_unstable();
+        shorter.dedup();
+        let listed: Vec<usize> = r[horizons]
+            .split(';')
+            .filter(|e| !e.is_empty())
+            .map(|e| e.split(' ').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(listed, shorter, "{r:?}");
+    }
+    let md = sp120::study::report(&out).unwrap();
+    assert!(md.contains("Trips, paired"), "{md}");
+    assert!(md.contains("| switching | independent |"), "{md}");
+    // A cell where every run trips has no Pareto figure (it plots completed runs' medians).
+    assert!(out.join("ties.csv").exists());
+}
+
+#[test]
+fn a_force_fraction_below_the_weight_is_refused_before_any_run() {
+    let dir = scratch("fraction");
+    let spec = tripping_spec(&dir, 0.05, 0.01);
+    let out = Command::new(env!("CARGO_BIN_EXE_sp120"))
+        .args(["study", "run", "--out"])
+        .arg(dir.join("out"))
+        .arg(&spec)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("servo.force_limit_fraction")
+            && err.contains("0.05")
+            && err.contains("weights"),
+        "{err}"
+    );
+    assert!(!dir.join("out").join("runs.csv").exists(), "a run started");
 }

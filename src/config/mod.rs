@@ -91,6 +91,8 @@ pub struct Config {
     pub cueing: crate::cueing::CueingSettings,
     /// Live runs: look-ahead, gate, workspace limiter, pilot-cue thresholds.
     pub live: crate::live::LiveSettings,
+    /// How a run's achieved motion is judged against its target.
+    pub fidelity: crate::fidelity::FidelitySettings,
 }
 
 impl Config {
@@ -129,6 +131,7 @@ impl Config {
         self.robust.validate()?;
         self.supervisor.validate()?;
         self.cueing.validate()?;
+        self.fidelity.validate()?;
         self.live.validate()?;
         Ok(())
     }

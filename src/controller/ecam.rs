@@ -51,6 +51,10 @@ pub struct EcamOptions {
     /// in (0 when a backend returns the state after the last setpoints applied; 1 for drives
     /// that latch their inputs before a frame's outputs apply).
     pub feedback_delay_cycles: u32,
+    /// Time constant (s) of each axis's estimated quasi-static deflection (measured minus
+    /// profile at the index), which the master's measured position is corrected by before the
+    /// index is solved; 0 for none (the paper's rule).
+    pub deflection_time_s: f64,
 }
 
 /// The paper's ECAM controller.
@@ -65,6 +69,8 @@ pub struct EcamController {
     time_index_s: f64,
     /// The last cycle's index rate.
     rate: f64,
+    /// Each axis's estimated quasi-static deflection (m).
+    deflection_m: [f64; AXES],
 }
 
 impl EcamController {
@@ -92,11 +98,16 @@ impl EcamController {
             cams,
             time_index_s: 0.0,
             rate: 1.0,
+            deflection_m: [0.0; AXES],
         })
     }
 }
 
 impl Controller for EcamController {
+    fn payload_estimate_kg(&self) -> Option<f64> {
+        self.predictor.online_payload_kg()
+    }
+
     fn name(&self) -> String {
         self.kind.label()
     }
@@ -113,6 +124,8 @@ impl Controller for EcamController {
         };
         let wall_next = (k + 1) as f64 * plan_t;
         let t_lo = self.time_index_s;
+        // The forces measured now are those of the motion commanded at the last index.
+        self.predictor.observe(t_lo, states)?;
 
         // Loads at the upcoming index decide the master.
         let t_up = (t_lo + plan_t).min(plan_end);
@@ -125,6 +138,15 @@ impl Controller for EcamController {
 
         let plan = self.predictor.plan();
         self.cams.follow(&plan, t_lo)?;
+        if self.options.deflection_time_s > 0.0 {
+            // The positions measured now answer the setpoints of index t_lo. A switch then
+            // re-derives the index from a master deflected like the others, not by its own
+            // amount (an unmodelled payload deflects every axis differently).
+            let alpha = 1.0 - (-plan_t / self.options.deflection_time_s).exp();
+            for (i, d) in self.deflection_m.iter_mut().enumerate() {
+                *d += alpha * (states[i].position_m - self.cams.eval(i, t_lo) - *d);
+            }
+        }
         let window_end = self.cams.window_end_s(&plan);
         let t_hi = wall_next.min(window_end).min(plan_end);
 
@@ -146,7 +168,7 @@ impl Controller for EcamController {
             let horizon = 1.0 + f64::from(age);
             let query = TimeIndexQuery {
                 x_hat_m: predict_master_position_m(
-                    states[master].position_m,
+                    states[master].position_m - self.deflection_m[master],
                     v_hat,
                     horizon * plan_t,
                 ),

@@ -37,6 +37,8 @@ pub struct GovernorSettings {
     pub rate_rise_per_s: f64,
     /// The rate above 1 used to recover a lag, per second of lag.
     pub catch_up_gain_per_s: f64,
+    /// The largest lag of the index behind the wall clock (s; 0 = no bound).
+    pub max_lag_s: f64,
 }
 
 impl GovernorSettings {
@@ -65,7 +67,8 @@ impl GovernorSettings {
             "controller.governor.catch_up_gain_per_s",
             self.catch_up_gain_per_s,
             true,
-        )
+        )?;
+        positive("controller.governor.max_lag_s", self.max_lag_s, true)
     }
 }
 
@@ -142,6 +145,10 @@ impl GovernedController {
 }
 
 impl Controller for GovernedController {
+    fn payload_estimate_kg(&self) -> Option<f64> {
+        self.predictor.online_payload_kg()
+    }
+
     fn name(&self) -> String {
         "governed".into()
     }
@@ -149,7 +156,7 @@ impl Controller for GovernedController {
     fn update(
         &mut self,
         k: usize,
-        _states: &AxisStates,
+        states: &AxisStates,
         commands: &mut AxisCommands,
     ) -> Result<CycleReport, ControllerError> {
         let (plan_t, plan_end) = {
@@ -157,6 +164,7 @@ impl Controller for GovernedController {
             (plan.period_s(), plan.end_s())
         };
         let t_lo = self.time_index_s;
+        self.predictor.observe(t_lo, states)?;
         let wall_next = (k + 1) as f64 * plan_t;
         let lag = (k as f64 * plan_t - t_lo).max(0.0);
         let wanted = (1.0 + self.settings.catch_up_gain_per_s * lag).min(self.settings.max_rate);
@@ -169,7 +177,14 @@ impl Controller for GovernedController {
         } else {
             (self.rate + rise).min(target)
         };
-        let t_hat = (t_lo + self.rate * plan_t).min(wall_next).min(plan_end);
+        let mut t_hat = t_lo + self.rate * plan_t;
+        let floor = wall_next - self.settings.max_lag_s;
+        if self.settings.max_lag_s > 0.0 && t_hat < floor {
+            // The bound on the lag wins over the loads: the time base is what a replay keeps.
+            t_hat = floor;
+            self.rate = (t_hat - t_lo) / plan_t;
+        }
+        let t_hat = t_hat.min(wall_next).min(plan_end);
         let rate = (t_hat - t_lo) / plan_t;
 
         let (g, d) = self.predictor.static_and_motion_loads_at(t_hat)?;

@@ -21,6 +21,10 @@ impl IndependentController {
 }
 
 impl Controller for IndependentController {
+    fn payload_estimate_kg(&self) -> Option<f64> {
+        self.predictor.online_payload_kg()
+    }
+
     fn name(&self) -> String {
         "independent".into()
     }
@@ -28,13 +32,15 @@ impl Controller for IndependentController {
     fn update(
         &mut self,
         k: usize,
-        _states: &AxisStates,
+        states: &AxisStates,
         commands: &mut AxisCommands,
     ) -> Result<CycleReport, ControllerError> {
-        let t = {
+        let (now, t) = {
             let plan = self.predictor.plan();
-            ((k + 1) as f64 * plan.period_s()).min(plan.end_s())
+            let at = |k: usize| (k as f64 * plan.period_s()).min(plan.end_s());
+            (at(k), at(k + 1))
         };
+        self.predictor.observe(now, states)?;
         let loads = self.predictor.loads_at(t)?;
         let plan = self.predictor.plan();
         for i in 0..AXES {

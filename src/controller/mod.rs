@@ -126,6 +126,16 @@ pub enum LoadModel {
     Full,
 }
 
+/// How the load prediction knows the payload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PayloadEstimate {
+    /// `payload_model_kg`, as configured.
+    None,
+    /// Estimated each cycle from the measured axis forces, starting from `payload_model_kg`.
+    Online,
+}
+
 /// The most `controller.feedback_delay_cycles` allowed.
 pub const MAX_FEEDBACK_DELAY_CYCLES: u32 = 10;
 
@@ -161,6 +171,15 @@ pub struct ControllerSettings {
     /// Control periods by which the measured positions are older than the cycle they arrive
     /// in; the ECAM predicts its master over as many more periods (0..=10).
     pub feedback_delay_cycles: u32,
+    /// The payload the load prediction believes the cockpit carries (kg, a point mass at G).
+    pub payload_model_kg: f64,
+    /// `none` (the belief stays) or `online` (estimated from the measured axis forces).
+    pub payload_estimate: PayloadEstimate,
+    /// The online estimate's forgetting time constant (s).
+    pub payload_estimate_time_s: f64,
+    /// Time constant (s) of the ECAM's estimate of each axis's quasi-static deflection, which
+    /// corrects the master's measured position before the index is solved; 0 for none.
+    pub deflection_estimate_s: f64,
     /// The time-index solver's fallbacks.
     pub time_index: SolveOptions,
     /// The load-governed controller.
@@ -207,6 +226,23 @@ impl ControllerSettings {
                     "{} is more than {MAX_FEEDBACK_DELAY_CYCLES} (a bus that late is broken, not slow)",
                     self.feedback_delay_cycles
                 ),
+            });
+        }
+        positive("controller.payload_model_kg", self.payload_model_kg, true)?;
+        positive(
+            "controller.deflection_estimate_s",
+            self.deflection_estimate_s,
+            true,
+        )?;
+        positive(
+            "controller.payload_estimate_time_s",
+            self.payload_estimate_time_s,
+            false,
+        )?;
+        if self.payload_model_kg > predict::MAX_PAYLOAD_KG {
+            return Err(InvalidSetting {
+                key: "controller.payload_model_kg".into(),
+                reason: format!("{} kg is more than 10000 kg", self.payload_model_kg),
             });
         }
         self.time_index.validate().map_err(|e| InvalidSetting {
@@ -266,4 +302,10 @@ pub trait Controller {
         states: &AxisStates,
         commands: &mut AxisCommands,
     ) -> Result<CycleReport, ControllerError>;
+
+    /// The payload its load prediction believes in now (kg), for a controller that estimates
+    /// it online; `None` otherwise.
+    fn payload_estimate_kg(&self) -> Option<f64> {
+        None
+    }
 }

@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use super::{ControllerError, LoadModel};
+use crate::axis::AxisStates;
 use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{
     inverse_unchecked, InverseJacobian, InverseSolution, Jacobian, SliderVector,
@@ -20,7 +21,27 @@ pub struct LoadPredictor {
     plan: SharedPlan,
     max_condition_number: f64,
     model: LoadModel,
+    /// The payload believed to ride at G (kg): a point mass, so it adds `m (a_G - g)` to the
+    /// cockpit's force and nothing to its moment about G, exactly as `Platform::with_payload`.
+    payload_kg: f64,
+    online: Option<OnlineEstimate>,
 }
+
+/// The online payload estimate: the least-squares mass that best explains the measured axis
+/// forces beyond the nominal prediction, `F - tau_0 = m u` (u the loads of one kilogram at G),
+/// with exponential forgetting.
+#[derive(Debug, Clone, Copy)]
+struct OnlineEstimate {
+    /// Forgetting factor per observation.
+    forget: f64,
+    /// sum u . (F - tau_0)
+    s_ur: f64,
+    /// sum u . u
+    s_uu: f64,
+}
+
+/// The largest payload an estimate may reach (kg), as `controller.payload_model_kg`.
+pub const MAX_PAYLOAD_KG: f64 = 10_000.0;
 
 /// The planned state at one time index that the loads are computed from.
 struct Planned {
@@ -43,7 +64,67 @@ impl LoadPredictor {
             plan,
             max_condition_number: kinematics.max_condition_number,
             model,
+            payload_kg: 0.0,
+            online: None,
         }
+    }
+
+    /// The same predictor believing the cockpit carries `payload_kg` at G.
+    pub fn with_payload_kg(mut self, payload_kg: f64) -> Self {
+        self.payload_kg = payload_kg;
+        self
+    }
+
+    /// The same predictor estimating the payload online from the measured axis forces
+    /// ([`LoadPredictor::observe`]), starting from its belief, with a forgetting time constant
+    /// of `time_constant_s` at `period_s` per observation.
+    pub fn with_online_estimate(mut self, time_constant_s: f64, period_s: f64) -> Self {
+        self.online = Some(OnlineEstimate {
+            forget: (-period_s / time_constant_s).exp(),
+            s_ur: 0.0,
+            s_uu: 0.0,
+        });
+        self
+    }
+
+    /// The payload believed now (kg).
+    pub fn payload_kg(&self) -> f64 {
+        self.payload_kg
+    }
+
+    /// The payload believed now, when it is estimated online (kg).
+    pub fn online_payload_kg(&self) -> Option<f64> {
+        self.online.map(|_| self.payload_kg)
+    }
+
+    /// With the online estimate, takes one observation: the axis forces `states` measured
+    /// while the sliders followed the plan at time index `t_s`. Cycles with an axis at its
+    /// force or command limit are left out (the force then says nothing about the mass).
+    pub fn observe(&mut self, t_s: f64, states: &AxisStates) -> Result<(), ControllerError> {
+        let Some(mut est) = self.online else {
+            return Ok(());
+        };
+        if states
+            .iter()
+            .any(|s| s.flags.force_saturated || s.flags.command_saturated)
+        {
+            return Ok(());
+        }
+        let p = self.at(t_s)?;
+        let nominal = self.nominal_loads(&p, &p.motion, &p.accels);
+        let unit = self.unit_loads(&p, &p.motion);
+        let (mut ur, mut uu) = (0.0, 0.0);
+        for i in 0..AXES {
+            ur += unit[i] * (states[i].force_n - nominal[i]);
+            uu += unit[i] * unit[i];
+        }
+        est.s_ur = est.forget * est.s_ur + ur;
+        est.s_uu = est.forget * est.s_uu + uu;
+        if est.s_uu > 0.0 {
+            self.payload_kg = (est.s_ur / est.s_uu).clamp(0.0, MAX_PAYLOAD_KG);
+        }
+        self.online = Some(est);
+        Ok(())
     }
 
     /// The plan.
@@ -70,8 +151,23 @@ impl LoadPredictor {
         })
     }
 
-    /// The loads of the configured model for `p` with its motion replaced by `motion`.
+    /// The loads of the configured model for `p` with its motion replaced by `motion`, with
+    /// the believed payload.
     fn loads(&self, p: &Planned, motion: &CockpitMotion, accels: &SliderVector) -> SliderVector {
+        let nominal = self.nominal_loads(p, motion, accels);
+        if self.payload_kg == 0.0 {
+            return nominal;
+        }
+        nominal + self.unit_loads(p, motion) * self.payload_kg
+    }
+
+    /// The loads of the nominal platform (no payload).
+    fn nominal_loads(
+        &self,
+        p: &Planned,
+        motion: &CockpitMotion,
+        accels: &SliderVector,
+    ) -> SliderVector {
         let base = cockpit_joint_loads(&self.platform, &p.jacobian, motion)
             + slider_inertia_loads(&self.platform, accels);
         match self.model {
@@ -80,6 +176,15 @@ impl LoadPredictor {
                 base + link_loads(&self.platform, &p.ik, &p.jacobian, motion, accels)
             }
         }
+    }
+
+    /// The loads one kilogram at G adds (N/kg): `J^T [a_G - g; 0]`.
+    fn unit_loads(&self, p: &Planned, motion: &CockpitMotion) -> SliderVector {
+        let mut wrench = nalgebra::Vector6::zeros();
+        wrench
+            .fixed_rows_mut::<3>(0)
+            .copy_from(&(motion.accel_base - self.platform.gravity_base));
+        p.jacobian.joint_loads(&wrench)
     }
 
     /// The planned loads at time index `t_s` (N).

@@ -58,6 +58,11 @@ pub struct GroundMotionSettings {
     pub min_link_clearance_m: f64,
     /// The share of the largest admissible scale to replay, in (0, 1].
     pub scale_fraction: f64,
+    /// Every planned slider speed stays within this share of its URDF velocity rating.
+    pub velocity_fraction: f64,
+    /// The largest admissible scale: 1 replays a record at most as recorded, above 1 amplifies
+    /// one that leaves the workspace unused, up to this factor.
+    pub max_scale: f64,
 }
 
 impl GroundMotionSettings {
@@ -101,6 +106,13 @@ impl Earthquake {
                 reason,
             }
         };
+        let f = settings.velocity_fraction;
+        if !(f > 0.0 && f <= 1.0) {
+            return Err(MotionError::Setting {
+                key: "motion.ground_motion.velocity_fraction".into(),
+                reason: format!("must be in (0, 1], got {f}"),
+            });
+        }
         let motion = GroundMotion::load(&settings.paths()).map_err(ground)?;
         crate::settings::check_cycles(
             motion.duration_s(),
@@ -123,6 +135,7 @@ impl Earthquake {
             scaling: settings.scaling,
             interpolation: settings.interpolation,
             scale_fraction: settings.scale_fraction,
+            max_scale: settings.max_scale,
         };
         let home = platform.cockpit.home;
         let fits = |t: &GroundTrajectory| fits_workspace(platform, &home, t, settings);
@@ -176,14 +189,45 @@ fn fits_workspace(
             position_base: home.position_base + offset,
             angles: home.angles,
         };
-        super::within_margins(
-            platform,
-            &pose,
-            s.stroke_margin_m,
-            s.gap_margin_m,
-            s.min_link_clearance_m,
-        )
+        let v = Vector3::new(
+            t.velocity_m_s[0][k],
+            t.velocity_m_s[1][k],
+            t.velocity_m_s[2][k],
+        );
+        within_velocity(platform, &pose, &v, s.velocity_fraction)
+            && super::within_margins(
+                platform,
+                &pose,
+                s.stroke_margin_m,
+                s.gap_margin_m,
+                s.min_link_clearance_m,
+            )
     })
+}
+
+/// Whether every slider's planned speed at `pose` moving at `velocity_base` (pure translation)
+/// is within `fraction` of its URDF velocity rating: a scale past it trips the supervisor on
+/// the plan alone.
+fn within_velocity(
+    platform: &Platform,
+    pose: &Pose,
+    velocity_base: &Vector3<f64>,
+    fraction: f64,
+) -> bool {
+    let Ok(ik) = inverse(platform, pose) else {
+        return false;
+    };
+    let Ok(ji) = crate::kinematics::InverseJacobian::new(platform, &ik) else {
+        return false;
+    };
+    let mut twist = nalgebra::Vector6::zeros();
+    twist.fixed_rows_mut::<3>(0).copy_from(velocity_base);
+    let rates = ji.slider_rates(&twist);
+    platform
+        .sliders
+        .iter()
+        .enumerate()
+        .all(|(i, sl)| rates[i].abs() <= fraction * sl.velocity_rating_m_s)
 }
 
 impl MotionSource for Earthquake {

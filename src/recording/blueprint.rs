@@ -156,6 +156,10 @@ pub fn layout() -> Node {
                             view(View::series("Predicted loads", path::LOADS_PREDICTED)),
                             view(View::series("Sliders (m)", "sliders")),
                             view(View::series("Lag (s)", path::TIME_INDEX_LAG)),
+                            view(View::series(
+                                "Table acceleration, achieved and target (m/s^2)",
+                                "fidelity",
+                            )),
                             view(View::series("Saturation", "saturation")),
                             view(View::new("TextDocument", "Platform", path::PLATFORM_INFO)),
                         ],

@@ -66,6 +66,9 @@ pub struct Recorder {
     master: Option<usize>,
     flags: [AxisFlags; AXES],
     last: Option<(usize, f64)>,
+    /// G's actual and planned positions at the last two cycles, newest first, for the
+    /// table's acceleration.
+    positions: [Option<([f64; 3], [f64; 3])>; 2],
     cycles: usize,
     switches: usize,
     fallbacks: usize,
@@ -80,6 +83,17 @@ struct Columns {
     sliders: [Vec<([f32; 3], [f32; 4])>; AXES],
     links: [Vec<([f32; 3], [f32; 4])>; AXES],
     scalars: Scalars,
+    accel: Accelerations,
+}
+
+/// The table's acceleration, achieved and target, at the cycle before each buffered one (the
+/// central second difference needs the cycle after it), on timelines of their own.
+#[derive(Default)]
+struct Accelerations {
+    cycle: Vec<i64>,
+    time_s: Vec<f64>,
+    achieved_m_s2: Vec<f64>,
+    target_m_s2: Vec<f64>,
 }
 
 /// The scalar series of the buffered cycles, each flat: `width` values per cycle.
@@ -161,6 +175,7 @@ impl Recorder {
             master: None,
             flags: [AxisFlags::default(); AXES],
             last: None,
+            positions: [None; 2],
             cycles: 0,
             switches: 0,
             fallbacks: 0,
@@ -312,6 +327,22 @@ impl Recorder {
         if let Some(t) = f.truth {
             sc.closure_error_m.push(t.max_closure_error_m);
         }
+        let now = (
+            f.actual.position_base.into(),
+            f.planned.position_base.into(),
+        );
+        if let ([Some(p1), Some(p2)], Some((cycle, t_s))) = (self.positions, self.last) {
+            let t2 = (f.t_s - t_s).powi(2);
+            let d2 = |x: [f64; 3], y: [f64; 3], z: [f64; 3]| {
+                (0..3).map(move |c| (x[c] - 2.0 * y[c] + z[c]) / t2)
+            };
+            let a = &mut self.cols.accel;
+            a.cycle.push(cycle as i64);
+            a.time_s.push(t_s);
+            a.achieved_m_s2.extend(d2(now.0, p1.0, p2.0));
+            a.target_m_s2.extend(d2(now.1, p1.1, p2.1));
+        }
+        self.positions = [Some(now), self.positions[0]];
 
         self.events(f)?;
         self.last = Some((f.cycle, f.t_s));
@@ -479,6 +510,22 @@ impl Recorder {
             let c = rerun::Scalars::new(values.iter().copied())
                 .columns(std::iter::repeat_n(width, n))?;
             self.rec.send_columns(entity, times(), c)?;
+        }
+        let a = &cols.accel;
+        let m = a.cycle.len();
+        if m > 0 {
+            for (entity, values) in [
+                (path::TABLE_ACCEL_ACHIEVED, &a.achieved_m_s2),
+                (path::TABLE_ACCEL_TARGET, &a.target_m_s2),
+            ] {
+                let times = [
+                    TimeColumn::new_sequence(path::TIMELINE_CYCLE, a.cycle.clone()),
+                    TimeColumn::new_duration_secs(path::TIMELINE_SIM_TIME, a.time_s.clone()),
+                ];
+                let c = rerun::Scalars::new(values.iter().copied())
+                    .columns(std::iter::repeat_n(3, m))?;
+                self.rec.send_columns(entity, times, c)?;
+            }
         }
         Ok(())
     }

@@ -198,6 +198,13 @@ pub struct SchemaEntry {
     pub unit: &'static str,
 }
 
+/// The table's achieved acceleration: G's, base frame, x y z (`Scalars` x3 per cycle, m/s^2),
+/// the central second difference of its actual position, at each cycle but the first and the
+/// last; what [`crate::fidelity`] judges against the target.
+pub const TABLE_ACCEL_ACHIEVED: &str = "fidelity/table_acceleration_base/achieved";
+/// The target: the same of G's planned position at the same wall-clock time.
+pub const TABLE_ACCEL_TARGET: &str = "fidelity/table_acceleration_base/target";
+
 /// Every entity of a recording, for the README table and the tests.
 pub const TABLE: &[SchemaEntry] = &[
     e(WORLD, "ViewCoordinates", "static", "m, z up"),
@@ -238,6 +245,8 @@ pub const TABLE: &[SchemaEntry] = &[
     e(SATURATION_FORCE, "Scalars x6", "cycle", "0/1"),
     e(SATURATION_COMMAND, "Scalars x6", "cycle", "0/1"),
     e(TRUTH_CLOSURE_ERROR, "Scalars", "cycle (simulators)", "m"),
+    e(TABLE_ACCEL_ACHIEVED, "Scalars x3", "cycle", "m/s^2"),
+    e(TABLE_ACCEL_TARGET, "Scalars x3", "cycle", "m/s^2"),
     e(
         CUES_SPECIFIC_FORCE_DEMANDED,
         "Scalars x3",

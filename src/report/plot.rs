@@ -417,11 +417,50 @@ fn axis_range(
 
 fn draw(plot: &LinePlot, data: &[Vec<(f64, f64)>], path: &Path) -> Result<(), PlotError> {
     let err = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
-    let (x0, x1) = axis_range(&plot.x, "x", data.iter().flatten().map(|p| p.0))?;
-    let (y0, y1) = axis_range(&plot.y, "y", data.iter().flatten().map(|p| p.1))?;
     let root = BitMapBackend::new(path, (plot.width_px, plot.height_px)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut chart = ChartBuilder::on(&root)
+    draw_on(&root, plot, data)?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// Renders `plots` side by side into one PNG at `path` (each at its own width; the image is
+/// as tall as the tallest), atomically.
+pub fn write_png_row(plots: &[LinePlot], path: &Path) -> Result<(), PlotError> {
+    if plots.is_empty() {
+        return Err(PlotError::Empty("no plots to draw".into()));
+    }
+    let data = plots.iter().map(prepare).collect::<Result<Vec<_>, _>>()?;
+    register_font()?;
+    if path.file_name().is_none() {
+        return Err(PlotError::Path(path.to_path_buf()));
+    }
+    let width: u32 = plots.iter().map(|p| p.width_px).sum();
+    let height = plots.iter().map(|p| p.height_px).max().unwrap_or(64);
+    crate::atomic::write_with(path, |tmp| {
+        let err = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
+        let root = BitMapBackend::new(tmp, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let mut rest = root.clone();
+        for (plot, data) in plots.iter().zip(&data) {
+            let (left, right) = rest.split_horizontally(plot.width_px);
+            draw_on(&left, plot, data)?;
+            rest = right;
+        }
+        root.present().map_err(|e| err(&e))?;
+        Ok(())
+    })
+}
+
+fn draw_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    plot: &LinePlot,
+    data: &[Vec<(f64, f64)>],
+) -> Result<(), PlotError> {
+    let err = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
+    let (x0, x1) = axis_range(&plot.x, "x", data.iter().flatten().map(|p| p.0))?;
+    let (y0, y1) = axis_range(&plot.y, "y", data.iter().flatten().map(|p| p.1))?;
+    let mut chart = ChartBuilder::on(root)
         .caption(&plot.title, (FONT_FAMILY, 24))
         .margin(16)
         .x_label_area_size(56)
@@ -470,7 +509,6 @@ fn draw(plot: &LinePlot, data: &[Vec<(f64, f64)>], path: &Path) -> Result<(), Pl
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
     Ok(())
 }
 

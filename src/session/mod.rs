@@ -9,6 +9,7 @@
 mod live;
 mod lookahead;
 mod record;
+mod trace;
 
 use std::sync::atomic::AtomicBool;
 
@@ -43,6 +44,8 @@ pub enum SessionError {
         trip: Box<crate::supervisor::Trip>,
         /// The run's error, which carries the trip's account.
         source: RunError,
+        /// The run's per-cycle series up to the trip, to judge it over the cycles it ran.
+        series: Box<crate::fidelity::Series>,
     },
     /// The recording failed.
     #[error(transparent)]
@@ -50,6 +53,12 @@ pub enum SessionError {
     /// A live source could not be opened or gave nothing to start from.
     #[error(transparent)]
     Live(#[from] crate::live::LiveFeedError),
+    /// The run's fidelity could not be judged (`[fidelity]` settings the run cannot meet).
+    #[error("judging the run's fidelity")]
+    Fidelity {
+        /// Why.
+        source: crate::signal::SignalError,
+    },
 }
 
 /// Whether the safety supervisor sits between the controller and the backend.
@@ -113,6 +122,8 @@ pub struct RunReport {
     /// The metrics.
     #[serde(flatten)]
     pub summary: RunSummary,
+    /// Attitude, time base and table acceleration against the target (`[fidelity]`).
+    pub fidelity: crate::fidelity::Fidelity,
     /// What the safety supervisor did; `None` for an unsupervised run.
     pub supervisor: Option<SupervisorReport>,
     /// The resolved configuration the run was built from: as a TOML overlay (or alone) it
@@ -121,6 +132,9 @@ pub struct RunReport {
     /// The master switches, in order (in the recording, not the summary).
     #[serde(skip)]
     pub switches: Vec<MasterSwitch>,
+    /// The per-cycle series the fidelity was judged on (not in the summary).
+    #[serde(skip)]
+    pub series: crate::fidelity::Series,
 }
 
 /// An error with its causes, as one line (what a recording's last event and a study's row say).
@@ -196,18 +210,20 @@ fn run_on_fed(
     stop: &AtomicBool,
 ) -> Result<RunReport, SessionError> {
     let mut controller = scenario.controller(controller)?;
+    let mut trace = trace::Trace::new(scenario.config.run.control_period_s, observer);
     let (out, supervisor) = match supervision {
         Supervision::On => {
             let mut supervised = scenario.supervised(backend)?;
             let drive = Drive::Supervised(&mut supervised);
-            let out = match closed_loop(scenario, feed, drive, controller.as_mut(), observer, stop)
-            {
+            let run = closed_loop(scenario, feed, drive, controller.as_mut(), &mut trace, stop);
+            let out = match run {
                 Ok(out) => out,
                 Err(source) => {
                     return Err(match supervised.trip() {
                         Some(trip) => SessionError::Tripped {
                             trip: Box::new(trip.clone()),
                             source,
+                            series: Box::new(trace.series),
                         },
                         None => SessionError::Run(source),
                     })
@@ -218,17 +234,23 @@ fn run_on_fed(
         Supervision::Off => {
             let mut bare = backend;
             let drive = Drive::Bare(bare.as_mut());
-            let out = closed_loop(scenario, feed, drive, controller.as_mut(), observer, stop)?;
+            let out = closed_loop(scenario, feed, drive, controller.as_mut(), &mut trace, stop)?;
             (out, None)
         }
     };
+    let series = trace.series;
+    let fidelity = series
+        .fidelity(&scenario.config.fidelity)
+        .map_err(|source| SessionError::Fidelity { source })?;
     Ok(RunReport {
         scenario: scenario.config.run.name.clone(),
         cam: scenario.cam_report(),
         summary: out.summary,
+        fidelity,
         supervisor,
         config: scenario.config.clone(),
         switches: out.switches,
+        series,
     })
 }
 

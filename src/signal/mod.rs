@@ -12,6 +12,8 @@
 //! - [`psd`]: one-sided power spectral density by Welch's method.
 //! - [`mod@resample`]: change of sample period by linear or natural cubic-spline
 //!   interpolation.
+//! - [`spectrum`]: the damped response spectrum of a base acceleration and the
+//!   shake-table fidelity measures built on it.
 //! - [`taper`]: smooth end tapers that bring a motion to rest with
 //!   consistent velocity and acceleration.
 
@@ -21,6 +23,7 @@ pub mod integrate;
 pub mod psd;
 pub mod resample;
 pub mod sine_fit;
+pub mod spectrum;
 pub mod taper;
 
 pub use baseline::{detrend_polynomial, polynomial_trend, remove_mean};

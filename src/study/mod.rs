@@ -2,7 +2,9 @@
 //! supervised closed-loop run of [`crate::session::run`], run on all cores, appended to
 //! `runs.csv` as it finishes, resumable and shardable.
 //!
-//! A point's numbers depend only on the point: not on `jobs`, the order, the shard or a resume.
+//! A point's numbers depend only on its cell (its record and axis values, every controller of
+//! the study run on it): not on `jobs`, the order, the shard or a resume. A shard holds whole
+//! cells.
 
 mod merge;
 mod report;
@@ -17,9 +19,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{mpsc, Mutex};
 
 pub use merge::merge;
-pub use report::{ratio_stat, report, RatioStat};
+pub use report::{across, report, summary, RatioStat};
 pub use slurm::{SlurmFiles, SlurmJob};
-pub use spec::{Record, RecordsSpec, SpecError, Study, StudySpec};
+pub use spec::{Record, RecordsSpec, Scoring, SpecError, Study, StudySpec};
 pub use table::{header, Row};
 
 use crate::controller::ControllerKind;
@@ -164,9 +166,18 @@ impl Study {
 
     /// Runs the points of one cell (one record and one set of axis values, several
     /// controllers): the scenario is built once and every controller runs on it, supervised.
-    /// A cell that cannot be built, or a run that fails, is a row too. With `recordings`,
-    /// each run is recorded to `recordings/point-<index>.rrd`.
-    pub fn run_cell(&self, cell: &[&Point], recordings: Option<&Path>, emit: &mut dyn FnMut(Row)) {
+    /// Then each run is judged over the cycles it ran and over every shorter run of the cell,
+    /// so that any two can be compared up to the first trip of either. A cell that cannot be
+    /// built, or a run that fails, is a row too. Only the rows of `emit_only` (all when `None`)
+    /// are emitted: a resumed cell reruns whole, since its rows depend on each other's
+    /// horizons. With `recordings`, each run is recorded to `recordings/point-<index>.rrd`.
+    pub fn run_cell(
+        &self,
+        cell: &[&Point],
+        emit_only: Option<&BTreeSet<usize>>,
+        recordings: Option<&Path>,
+        emit: &mut dyn FnMut(Row),
+    ) {
         let Some(first) = cell.first() else {
             return;
         };
@@ -184,45 +195,50 @@ impl Study {
                 Scenario::build(config, platform).map_err(|e| error_chain(&e))
             });
         let stop = AtomicBool::new(false);
-        for point in cell {
-            let started = std::time::Instant::now();
-            let result = match &built {
-                Err(e) => Err(e.clone()),
-                Ok(scenario) => {
+        let runs: Vec<(Result<PointRun, String>, f64)> = cell
+            .iter()
+            .map(|point| {
+                let started = std::time::Instant::now();
+                let result = built.as_ref().map_err(Clone::clone).map(|scenario| {
                     let request = RunRequest::new(scenario).controller(point.controller);
-                    let report = match recordings {
-                        None => session::run(scenario, &request, &mut NoObserver, &stop),
-                        Some(dir) => {
-                            let options = RecordOptions {
-                                sinks: SinkOptions {
-                                    file: Some(dir.join(format!("point-{}.rrd", point.index))),
-                                    ..SinkOptions::default()
-                                },
-                                ..RecordOptions::default()
-                            };
-                            let mut quiet = |_: &ServeOptions| {};
-                            session::record(
-                                scenario,
-                                &request,
-                                &options,
-                                &mut NoObserver,
-                                &mut quiet,
-                                &stop,
-                            )
-                            .and_then(|r| match r.file_error {
-                                Some(e) => Err(e.into()),
-                                None => r.report,
-                            })
-                        }
-                    };
-                    Ok((
-                        scenario.ground_motion.as_ref().map(|g| g.scale_factor),
-                        scenario.plan.read().period_s(),
-                        report,
-                    ))
+                    PointRun {
+                        scale: scenario.ground_motion.as_ref().map(|g| g.scale_factor),
+                        period_s: scenario.plan.read().period_s(),
+                        force_limit_n: scenario.config.servo.force_limit_n,
+                        run: run_point(scenario, &request, point.index, recordings, &stop),
+                    }
+                });
+                (result, started.elapsed().as_secs_f64())
+            })
+            .collect();
+        let fidelity = built.as_ref().ok().map(|s| s.config.fidelity);
+        let lengths: Vec<Option<usize>> = runs
+            .iter()
+            .map(|(r, _)| r.as_ref().ok().and_then(PointRun::series).map(|s| s.len()))
+            .collect();
+        for (point, (result, wall_s)) in cell.iter().zip(&runs) {
+            if emit_only.is_some_and(|only| !only.contains(&point.index)) {
+                continue;
+            }
+            let series = result.as_ref().ok().and_then(PointRun::series);
+            let judged = match (series, &fidelity) {
+                (Some(series), Some(settings)) => {
+                    let own = series.len();
+                    let mut ends: Vec<usize> = lengths
+                        .iter()
+                        .flatten()
+                        .copied()
+                        .filter(|n| *n < own)
+                        .collect();
+                    ends.sort_unstable();
+                    ends.dedup();
+                    ends.push(own);
+                    series.fidelity_until(settings, &ends).ok()
                 }
+                _ => None,
             };
-            emit(Row::of(point, result, started.elapsed().as_secs_f64()));
+            let judged = judged.as_ref().and_then(|all| all.split_last());
+            emit(Row::of(point, result, judged, *wall_s));
         }
     }
 
@@ -250,24 +266,33 @@ impl Study {
         } else {
             BTreeSet::new()
         };
+        // A shard holds whole cells: a cell's runs are judged against each other.
+        let per_cell = self.controllers.len().max(1);
         let points: Vec<Point> = self
             .points()
             .into_iter()
             .filter(|p| {
                 options
                     .shard
-                    .is_none_or(|s| p.index % s.count == s.index - 1)
+                    .is_none_or(|s| (p.index / per_cell) % s.count == s.index - 1)
             })
             .collect();
-        let todo: Vec<&Point> = points.iter().filter(|p| !done.contains(&p.index)).collect();
-        // Consecutive points of one record and one set of axis values share their scenario.
+        let todo: BTreeSet<usize> = points
+            .iter()
+            .map(|p| p.index)
+            .filter(|i| !done.contains(i))
+            .collect();
+        // Consecutive points of one record and one set of axis values share their scenario;
+        // a cell runs when any of its points is still to do.
         let mut cells: Vec<Vec<&Point>> = Vec::new();
-        for p in &todo {
+        for p in &points {
             match cells.last_mut() {
                 Some(c) if c[0].record == p.record && c[0].axes == p.axes => c.push(p),
                 _ => cells.push(vec![p]),
             }
         }
+        cells.retain(|c| c.iter().any(|p| todo.contains(&p.index)));
+        self.check_force_fractions(&cells)?;
         self.write_manifest(&options.out.join("study.json"))?;
         let mut file = std::fs::OpenOptions::new()
             .create(true)
@@ -285,13 +310,13 @@ impl Study {
         std::thread::scope(|scope| {
             for _ in 0..options.jobs.max(1).min(cells.len().max(1)) {
                 let tx = tx.clone();
-                let (next, cells) = (&next, &cells);
+                let (next, cells, todo) = (&next, &cells, &todo);
                 scope.spawn(move || loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(cell) = cells.get(i) else {
                         break;
                     };
-                    self.run_cell(cell, recordings, &mut |row| {
+                    self.run_cell(cell, Some(todo), recordings, &mut |row| {
                         let _ = tx.send(row);
                     });
                 });
@@ -324,6 +349,65 @@ impl Study {
         })
     }
 
+    /// Refuses, before any run, a `servo.force_limit_fraction` axis whose smallest value
+    /// gives a limit the weights alone exceed: for every record to run, that value with the
+    /// other axes at their values in the record's first cell.
+    fn check_force_fractions(&self, cells: &[Vec<&Point>]) -> Result<(), StudyError> {
+        const KEY: &str = "servo.force_limit_fraction";
+        let Some((_, values)) = self.axes.iter().find(|(k, _)| k == KEY) else {
+            return Ok(());
+        };
+        let smallest = values
+            .iter()
+            .filter_map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+            .fold(f64::INFINITY, f64::min);
+        if !smallest.is_finite() || smallest <= 0.0 {
+            return Ok(());
+        }
+        let mut seen = BTreeSet::new();
+        for cell in cells {
+            let first = cell[0];
+            let name = first.record.as_ref().map(|r| r.name.clone());
+            if !seen.insert(name.clone()) {
+                continue;
+            }
+            let axes: Vec<(&str, toml::Value)> = first
+                .axes
+                .iter()
+                .map(|(k, v)| {
+                    let v = if k == KEY {
+                        toml::Value::Float(smallest)
+                    } else {
+                        v.clone()
+                    };
+                    (k.as_str(), v)
+                })
+                .collect();
+            let layer = format!(
+                "axis `{KEY}` = {smallest} on {}",
+                name.as_deref().unwrap_or("the scenario")
+            );
+            let config = self
+                .sources(&axes, first.record.as_ref())
+                .and_then(|s| s.resolve())
+                .map_err(|source| SpecError::Config {
+                    path: self.path.display().to_string(),
+                    layer: layer.clone(),
+                    source,
+                })?;
+            let platform =
+                Platform::shipped(&config.platform).map_err(|e| StudyError::Mismatch {
+                    path: self.path.display().to_string(),
+                    reason: format!("{layer}: {}", error_chain(&e)),
+                })?;
+            Scenario::build(config, platform).map_err(|e| StudyError::Mismatch {
+                path: self.path.display().to_string(),
+                reason: format!("{layer}: {}", error_chain(&e)),
+            })?;
+        }
+        Ok(())
+    }
+
     /// `study.json`: the spec, the resolved base configuration and the version.
     fn write_manifest(&self, path: &Path) -> Result<(), StudyError> {
         let base = self
@@ -351,5 +435,58 @@ impl Study {
     }
 }
 
-/// What a point's run gave: its scale, its period and the session's result.
-type PointResult = Result<(Option<f64>, f64, Result<session::RunReport, SessionError>), String>;
+/// What a point's run gave: its scale, its period, its force limit and the session's result.
+pub(crate) struct PointRun {
+    /// The record's scale factor.
+    pub(crate) scale: Option<f64>,
+    /// The control period (s).
+    pub(crate) period_s: f64,
+    /// F_max as resolved (N).
+    pub(crate) force_limit_n: f64,
+    /// The session's result.
+    pub(crate) run: Result<session::RunReport, SessionError>,
+}
+
+impl PointRun {
+    /// The run's per-cycle series, whether it completed or tripped.
+    fn series(&self) -> Option<&crate::fidelity::Series> {
+        match &self.run {
+            Ok(r) => Some(&r.series),
+            Err(SessionError::Tripped { series, .. }) => Some(series),
+            Err(_) => None,
+        }
+    }
+}
+
+/// One supervised run of a point, recorded to `recordings/point-<index>.rrd` when asked.
+fn run_point(
+    scenario: &Scenario,
+    request: &RunRequest,
+    index: usize,
+    recordings: Option<&Path>,
+    stop: &AtomicBool,
+) -> Result<session::RunReport, SessionError> {
+    let Some(dir) = recordings else {
+        return session::run(scenario, request, &mut NoObserver, stop);
+    };
+    let options = RecordOptions {
+        sinks: SinkOptions {
+            file: Some(dir.join(format!("point-{index}.rrd"))),
+            ..SinkOptions::default()
+        },
+        ..RecordOptions::default()
+    };
+    let mut quiet = |_: &ServeOptions| {};
+    session::record(
+        scenario,
+        request,
+        &options,
+        &mut NoObserver,
+        &mut quiet,
+        stop,
+    )
+    .and_then(|r| match r.file_error {
+        Some(e) => Err(e.into()),
+        None => r.report,
+    })
+}

@@ -65,6 +65,55 @@ pub struct StudySpec {
     /// Configuration keys in dotted form, each with the values it takes.
     #[serde(default)]
     pub axes: toml::Table,
+    /// How `study report` scores pairs.
+    #[serde(default)]
+    pub scoring: Scoring,
+}
+
+/// `[scoring]`: the noise floors below which both errors of a pair count as a tie, one per
+/// metric the report scores. The defaults are a hundredth of what the paper's experiment
+/// shows or of a shake-table laboratory's tolerances: the paper's Table 3 gives the switching
+/// ECAM 2.1e-3 rad of RMS attitude error; a laboratory accepts acceleration histories and peaks
+/// to about 10 % (Chen et al. 2018's median NRMSE and PGA error over 1 209 tests are of that
+/// order), and a translation of 0.1 mm is a hundredth of the 1 cm its strokes are margined by.
+#[derive(Debug, Clone, Copy, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scoring {
+    /// RMS attitude error (rad).
+    pub attitude_floor_rad: f64,
+    /// RMS translation error against the wall-clock plan (m).
+    pub translation_floor_m: f64,
+    /// NRMSE of the table acceleration.
+    pub accel_nrmse_floor: f64,
+    /// Share of spectral ordinates outside the band.
+    pub spectrum_share_floor: f64,
+    /// PGA error ratio.
+    pub pga_error_floor: f64,
+}
+
+impl Default for Scoring {
+    fn default() -> Self {
+        Self {
+            attitude_floor_rad: 2e-5,
+            translation_floor_m: 1e-4,
+            accel_nrmse_floor: 1e-3,
+            spectrum_share_floor: 0.0,
+            pga_error_floor: 1e-3,
+        }
+    }
+}
+
+impl Scoring {
+    /// The floors in the report's metric order.
+    pub fn floors(&self) -> [f64; 5] {
+        [
+            self.attitude_floor_rad,
+            self.translation_floor_m,
+            self.accel_nrmse_floor,
+            self.spectrum_share_floor,
+            self.pga_error_floor,
+        ]
+    }
 }
 
 /// One record of a study: its name and its two component files.
@@ -116,6 +165,24 @@ impl Study {
                 "controllers is empty, so the product of records, controllers and axes is empty"
                     .into(),
             ));
+        }
+        if let Some(bad) = spec
+            .scoring
+            .floors()
+            .iter()
+            .position(|f| !(f.is_finite() && *f >= 0.0))
+        {
+            let names = [
+                "attitude_floor_rad",
+                "translation_floor_m",
+                "accel_nrmse_floor",
+                "spectrum_share_floor",
+                "pga_error_floor",
+            ];
+            return Err(invalid(format!(
+                "scoring.{} must be finite and >= 0",
+                names[bad]
+            )));
         }
         let controllers = ControllerKind::parse_list(&spec.controllers.join(","), 1)
             .map_err(|e| invalid(format!("controllers: {e}")))?;

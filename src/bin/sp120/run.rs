@@ -291,6 +291,32 @@ pub fn print_summary(r: &RunReport) {
         100.0 * s.saturated_fraction,
         s.max_setpoint_acceleration_m_s2
     );
+    let st = &s.index_steps;
+    if st.switches > 0 {
+        println!(
+            "time index: its advance strays from one period by {:.3e} s RMS at the {} master switches, {:.3e} s elsewhere",
+            st.rms_at_switches_s, st.switches, st.rms_elsewhere_s
+        );
+    }
+    if let Some(kg) = s.payload_estimate_kg {
+        println!("payload estimated online: {kg:.1} kg at the end of the run");
+    }
+    let f = &r.fidelity;
+    println!(
+        "time base: RMS time-index lag {:.4} s | RMS translation error against the wall-clock plan {:.4e} m",
+        f.rms_time_index_lag_s, f.rms_translation_wallclock_m
+    );
+    for (axis, a) in ["x", "y", "z"].iter().zip(&f.accel) {
+        if let Some(a) = a {
+            println!(
+                "table acceleration {axis}: NRMSE {:.4} | spectrum outside the band {:.1} % | PGA error {:.2} % (target PGA {:.3} m/s^2)",
+                a.accel_nrmse,
+                100.0 * a.spectrum_outside_share,
+                100.0 * a.pga_error_ratio,
+                a.target_pga_m_s2
+            );
+        }
+    }
     println!(
         "fallbacks: no root {} ({} with the master ahead of the plan), still master {}, several roots {} | controller cycle median {:.0} ns, p99 {:.0} ns",
         s.fallbacks.no_root,

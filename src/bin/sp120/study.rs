@@ -17,12 +17,43 @@ enum StudyCommand {
     /// Run a study spec: one supervised run per point, rows appended to DIR/runs.csv as they
     /// finish.
     Run(RunArgs),
-    /// Write DIR/report.md from DIR/runs.csv alone: each controller against the fixed
-    /// masters (each, median, leave-one-out, the oracle) and independent tracking, per cell.
+    /// Write DIR/report.md from DIR/runs.csv alone: each controller paired per record with
+    /// the leave-one-out fixed master, the best fixed master (oracle) and independent tracking,
+    /// over each pair's common horizon, per cell: trips with McNemar's test, five metrics with
+    /// the sign test, and the figures.
     Report {
         /// The study's directory.
         #[arg(value_name = "DIR")]
         dir: PathBuf,
+    },
+    /// Print one controller against one comparator in every cell of DIR (a row per cell), and
+    /// how many cells differ significantly: the tables the README quotes.
+    Summary {
+        /// The study's directory.
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
+        /// The controller.
+        #[arg(long, default_value = "switching")]
+        controller: String,
+        /// A controller label, or `leave-one-out fixed`, `best fixed (oracle)`.
+        #[arg(long, default_value = "leave-one-out fixed")]
+        comparator: String,
+    },
+    /// Print, per controller, its runs with AXIS = TO against those with AXIS = FROM on the
+    /// same record and other axis values (e.g. a known payload against an unknown one).
+    Across {
+        /// The study's directory.
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
+        /// The axis (its dotted key, as in runs.csv's header).
+        #[arg(long)]
+        axis: String,
+        /// The value compared against (as written in runs.csv).
+        #[arg(long)]
+        from: String,
+        /// The value compared.
+        #[arg(long)]
+        to: String,
     },
     /// Join the parts of a sharded study (each a --out DIR of `study run --shard`) into one,
     /// failing on any point missing or in two parts.
@@ -84,7 +115,8 @@ struct RunArgs {
     /// Run only the points DIR/runs.csv does not hold yet.
     #[arg(long)]
     resume: bool,
-    /// Run only part i of n (1-based): the points whose index is i-1 modulo n.
+    /// Run only part i of n (1-based): the cells (a record and a set of axis values, every
+    /// controller) whose index is i-1 modulo n.
     #[arg(long, value_name = "i/n")]
     shard: Option<String>,
     /// Also write each point's Rerun recording to DIR/recordings/point-<index>.rrd.
@@ -99,6 +131,23 @@ pub fn run(args: &StudyArgs) -> anyhow::Result<()> {
         StudyCommand::Report { dir } => {
             print!("{}", sp120::study::report(dir)?);
             eprintln!("written to {}", dir.join("report.md").display());
+            Ok(())
+        }
+        StudyCommand::Summary {
+            dir,
+            controller,
+            comparator,
+        } => {
+            print!("{}", sp120::study::summary(dir, controller, comparator)?);
+            Ok(())
+        }
+        StudyCommand::Across {
+            dir,
+            axis,
+            from,
+            to,
+        } => {
+            print!("{}", sp120::study::across(dir, axis, from, to)?);
             Ok(())
         }
         StudyCommand::Slurm(a) => slurm(a),

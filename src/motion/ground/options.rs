@@ -60,6 +60,11 @@ pub struct GroundMotionOptions {
     /// when absent) 1.
     #[serde(default = "full_scale")]
     pub scale_fraction: f64,
+    /// The largest scale the admissible one may reach: 1 never amplifies a record (it is
+    /// replayed at most as recorded), above 1 amplifies a record that fits as recorded until it
+    /// fills the workspace. Recommended (and the default when absent) 1.
+    #[serde(default = "full_scale")]
+    pub max_scale: f64,
 }
 
 fn full_scale() -> f64 {
@@ -77,6 +82,12 @@ impl GroundMotionOptions {
             return bad(
                 "scale_fraction",
                 format!("must be in (0, 1], got {}", self.scale_fraction),
+            );
+        }
+        if !(self.max_scale.is_finite() && self.max_scale >= 1.0 && self.max_scale <= 1000.0) {
+            return bad(
+                "max_scale",
+                format!("must be in [1, 1000], got {}", self.max_scale),
             );
         }
         let dt = motion.sample_period_s;

@@ -133,9 +133,10 @@ fn render(
 
 /// Processes `motion` into a platform trajectory at the control period.
 ///
-/// The scale factor λ ≤ 1 is the largest (within 1e-6) for which `fits`
-/// accepts the delivered trajectory: λ = 1 if it fits as recorded,
-/// otherwise found by bisection on (0, 1), which assumes that a trajectory
+/// The scale factor λ ≤ `max_scale` is the largest (within 1e-6) for which `fits`
+/// accepts the delivered trajectory: λ = `max_scale` if it fits at that scale (1, the
+/// default, is the record as recorded; above 1 amplifies a record that leaves the workspace
+/// unused), otherwise found by bisection on (0, `max_scale`), which assumes that a trajectory
 /// that fits still fits when scaled down (true of displacement and stroke
 /// limits). `fits` sees the trajectory exactly as it will be returned;
 /// [`super::fits_half_range`] gives a per-axis envelope check.
@@ -161,10 +162,16 @@ where
             ScalingLaw::Similitude => render(&proto, law, lambda, options),
         }
     };
-    let (admissible, trajectory) = if fits(&base) {
-        (1.0, base.clone())
+    let top = options.max_scale;
+    let at_top = if top == 1.0 {
+        base.clone()
     } else {
-        let (mut lo, mut hi) = (0.0, 1.0);
+        candidate(top)?
+    };
+    let (admissible, trajectory) = if fits(&at_top) {
+        (top, at_top)
+    } else {
+        let (mut lo, mut hi) = (0.0, top);
         let mut best = None;
         while hi - lo > SCALE_TOLERANCE {
             let mid = 0.5 * (lo + hi);
@@ -315,6 +322,7 @@ mod tests {
             scaling,
             interpolation: Interpolation::CubicSpline,
             scale_fraction: 1.0,
+            max_scale: 1.0,
         }
     }
 
@@ -383,6 +391,39 @@ mod tests {
         assert_eq!(r.report.scale_factor, 1.0);
         let e = process_ground_motion(&m, &options(ScalingLaw::Amplitude), |_| false).unwrap_err();
         assert!(matches!(e, GroundMotionError::NoFittingScale { .. }));
+    }
+
+    #[test]
+    fn a_record_that_fits_is_amplified_up_to_max_scale() {
+        // A peak displacement limit of 5 cm: the record's own peak sets the admissible scale,
+        // which may now pass 1.
+        let m = synthetic(0.01);
+        let mut o = options(ScalingLaw::Amplitude);
+        let peak = |t: &GroundTrajectory| t.peaks().position_m[0];
+        let unscaled = process_ground_motion(&m, &o, |_| true).unwrap();
+        let p1 = peak(&unscaled.trajectory);
+        o.max_scale = 1000.0;
+        let r = process_ground_motion(&m, &o, |t| peak(t) <= 0.05).unwrap();
+        let expect = 0.05 / p1;
+        assert!(
+            expect > 1.0,
+            "the synthetic record must fit as recorded: {p1}"
+        );
+        assert!(
+            (r.report.scale_factor - expect).abs() < 1e-5 * expect.max(1.0),
+            "{}",
+            r.report.scale_factor
+        );
+        assert_eq!(r.report.admissible_scale, r.report.scale_factor);
+        // Never past max_scale, even when everything fits.
+        o.max_scale = 3.0;
+        let r = process_ground_motion(&m, &o, |_| true).unwrap();
+        assert_eq!(r.report.scale_factor, 3.0);
+        o.max_scale = 0.5;
+        assert!(prototype_trajectory(&m, &o)
+            .unwrap_err()
+            .to_string()
+            .contains("max_scale"));
     }
 
     #[test]

@@ -17,7 +17,13 @@ pub(super) struct Figures {
     stats: Vec<Stat>,
     /// The runs of every cell.
     cells: Vec<CellRuns>,
+    /// Per cell with a Pareto figure: its file, title and each controller's medians and trips.
+    pareto: Vec<(String, String, ParetoPoints)>,
 }
+
+/// A controller's medians over a cell's records (attitude, wall-clock translation,
+/// acceleration NRMSE) and its trips.
+type ParetoPoints = Vec<(String, [Option<f64>; 3], usize)>;
 
 /// A cell's axis values, a controller, a comparator and the ratio's statistics.
 #[derive(Debug, Clone)]
@@ -65,11 +71,97 @@ impl Figures {
         self.cells.push(cell);
     }
 
+    /// Schedules cell `c`'s Pareto figure and returns its file name, when some controller has
+    /// an attitude error and a fidelity to draw.
+    pub(super) fn pareto(&mut self, c: usize, cell: &super::paired::Cell<'_>) -> Option<String> {
+        let points: ParetoPoints = cell
+            .medians()
+            .into_iter()
+            .map(|(ctl, m, trips)| (ctl.to_string(), [m[0], m[1], m[2]], trips))
+            .collect();
+        let drawable = points
+            .iter()
+            .any(|(_, m, _)| m[0].is_some_and(|v| v > 0.0) && m[1].is_some_and(|v| v > 0.0));
+        if !drawable {
+            return None;
+        }
+        let file = format!("pareto_{}.png", c + 1);
+        self.pareto
+            .push((file.clone(), format!("cell {}", c + 1), points));
+        Some(file)
+    }
+
+    /// The Pareto figures: every controller's median attitude error against its time fidelity
+    /// (left) and its table-acceleration fidelity (right), log-log; down and left is better.
+    fn write_pareto(&self, dir: &Path) -> Result<Vec<String>, StudyError> {
+        let mut names = Vec::new();
+        for (file, title, points) in &self.pareto {
+            let panel = |k: usize, ylabel: &str| {
+                let drawn: Vec<(f64, f64)> = points
+                    .iter()
+                    .filter_map(|(_, m, _)| Some((m[0]?, m[k]?)))
+                    .filter(|(x, y)| *x > 0.0 && *y > 0.0)
+                    .collect();
+                let span = |v: &mut dyn Iterator<Item = f64>| {
+                    v.fold((f64::INFINITY, 0.0_f64), |(lo, hi), x| {
+                        (lo.min(x), hi.max(x))
+                    })
+                };
+                let (x0, x1) = span(&mut drawn.iter().map(|p| p.0));
+                let (y0, y1) = span(&mut drawn.iter().map(|p| p.1));
+                let mut plot = LinePlot::new(
+                    format!(
+                        "{title}: {}",
+                        if k == 1 {
+                            "time fidelity"
+                        } else {
+                            "acceleration fidelity"
+                        }
+                    ),
+                    "median RMS attitude error [rad]",
+                    ylabel,
+                )
+                .x_scale(Scale::Log10)
+                .y_scale(Scale::Log10)
+                .size(760, 560);
+                if !drawn.is_empty() {
+                    // Room above the points for the legend.
+                    plot = plot
+                        .x_range(x0 / 2.0, x1 * 2.0)
+                        .y_range(y0 / 2.0, y1 * 30.0);
+                }
+                for (ctl, m, trips) in points {
+                    if let (Some(x), Some(y)) = (m[0], m[k]) {
+                        if x > 0.0 && y > 0.0 {
+                            let name = format!("{ctl} ({trips} tripped)");
+                            plot = plot.series(
+                                Series::points(name, vec![(x, y)])
+                                    .with_color(controller_colour(ctl)),
+                            );
+                        }
+                    }
+                }
+                plot
+            };
+            let mut plots = vec![panel(1, "median RMS translation error, wall clock [m]")];
+            let accel = panel(2, "median acceleration NRMSE [-]");
+            if !accel.series.is_empty() {
+                plots.push(accel);
+            }
+            crate::report::plot::write_png_row(&plots, &dir.join(file))
+                .map_err(drawing(dir, file))?;
+            names.push(file.clone());
+        }
+        Ok(names)
+    }
+
     /// Writes the figures into `dir`; returns their file names.
     pub(super) fn write(&self, dir: &Path) -> Result<Vec<String>, StudyError> {
         let mut names = self.ratio_vs_axes(dir)?;
         names.extend(super::regime::write(&self.stats, &self.cells, dir)?);
         names.extend(self.scatter(dir)?);
+        // The Pareto figures are linked from their cells, not listed at the end.
+        self.write_pareto(dir)?;
         Ok(names)
     }
 

@@ -1,117 +1,46 @@
 //! `study report`: what `runs.csv` says, per cell (every axis value but record and
-//! controller), for every controller against the fixed masters and independent tracking.
+//! controller), for every controller that is not a fixed master against the fixed master a
+//! user could pick in advance, the best fixed master chosen after the fact, and independent
+//! tracking.
 //!
-//! A run's score is the magnitude of its RMS attitude error, `sqrt(roll^2 + pitch^2 +
-//! yaw^2)`. On each record a controller's ratio is its score over a comparator's; a run that
-//! tripped or failed loses to one that completed (ratio +inf, or 0 when only the comparator
-//! did not complete), and counts in the report. Over the records of a cell the report gives
-//! the median ratio with a seeded bootstrap 95 % interval and the share of records won.
+//! Everything is paired per record. A pair is scored over the cycles both runs ran, up to the
+//! first trip of either, on five metrics: the RMS attitude error, the RMS translation error
+//! against the wall-clock plan (the time base), and the table acceleration's NRMSE, spectrum
+//! share outside the band and PGA error. Per cell and metric: the median paired ratio with a
+//! seeded bootstrap 95 % interval, the wins, losses and ties (both errors under the metric's
+//! noise floor, `[scoring]` of the spec, listed in `ties.csv`), and the exact sign test. Trips
+//! are their own paired table with McNemar's exact test, never a tie.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::StudyError;
+use super::{Scoring, StudyError};
 
 mod figures;
+mod paired;
 mod regime;
+mod runs;
+mod stats;
+mod summary;
+
+pub use summary::{across, summary};
 
 use figures::{CellRuns, Figures};
+use paired::{Cell, PairStat, COMPARATORS};
+use runs::{Run, SCORES};
 
-/// Bootstrap resamples per interval.
-const RESAMPLES: usize = 2000;
-
-/// One run as the report reads it.
-#[derive(Debug, Clone, PartialEq)]
-struct Run {
-    record: String,
-    controller: String,
-    cell: String,
-    axes: Vec<(String, String)>,
-    /// `None` when the run did not complete.
-    score: Option<f64>,
-}
-
-/// The median ratio with its interval and the records won.
+/// A controller's attitude ratio to a comparator over a cell's records, for the figures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RatioStat {
-    /// Median over the records.
+    /// Median of the paired ratios.
     pub median: f64,
     /// Bootstrap 2.5 % and 97.5 % quantiles of the median.
     pub interval: [f64; 2],
-    /// Records where the ratio is below 1.
+    /// Records won (ratio below 1, outside the noise floor).
     pub won: usize,
     /// Records compared.
     pub records: usize,
-}
-
-fn parse(csv: &Path) -> Result<Vec<Run>, StudyError> {
-    let text = std::fs::read_to_string(csv).map_err(|source| StudyError::Io {
-        what: "reading",
-        path: csv.to_path_buf(),
-        source,
-    })?;
-    let bad = |reason: String| StudyError::Mismatch {
-        path: csv.display().to_string(),
-        reason,
-    };
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| bad(format!("no `{name}` column")))
-    };
-    let (record, controller, scale, outcome) = (
-        col("record")?,
-        col("controller")?,
-        col("scale")?,
-        col("outcome")?,
-    );
-    let rms = [
-        col("rms_roll_rad")?,
-        col("rms_pitch_rad")?,
-        col("rms_yaw_rad")?,
-    ];
-    let axes = controller + 1..scale;
-    let mut runs = Vec::new();
-    for line in lines.filter(|l| !l.trim().is_empty()) {
-        let cells = split(line);
-        if cells.len() != header.len() {
-            return Err(bad(format!(
-                "row `{line}` has {} cells, the header {}",
-                cells.len(),
-                header.len()
-            )));
-        }
-        let values: Vec<(String, String)> = axes
-            .clone()
-            .map(|i| (header[i].to_string(), cells[i].clone()))
-            .collect();
-        let cell = values
-            .iter()
-            .map(|(k, v)| format!("{k} = {v}"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let score = (cells[outcome] == "completed")
-            .then(|| {
-                rms.iter()
-                    .map(|&i| cells[i].parse::<f64>().map(|v| v * v))
-                    .sum::<Result<f64, _>>()
-                    .map(f64::sqrt)
-            })
-            .transpose()
-            .map_err(|_| bad(format!("row `{line}`: an RMS error is not a number")))?;
-        runs.push(Run {
-            record: cells[record].clone(),
-            controller: cells[controller].clone(),
-            cell,
-            axes: values,
-            score,
-        });
-    }
-    Ok(runs)
 }
 
 /// CSV cells, with the quoting `runs.csv` uses.
@@ -139,87 +68,39 @@ fn split(line: &str) -> Vec<String> {
     cells
 }
 
-/// `a / b`, with a run that did not complete losing to one that did.
-fn ratio(a: Option<f64>, b: Option<f64>) -> f64 {
-    match (a, b) {
-        (Some(a), Some(b)) if b > 0.0 => a / b,
-        (Some(_), Some(_)) => 1.0,
-        (Some(_), None) => 0.0,
-        (None, Some(_)) => f64::INFINITY,
-        (None, None) => 1.0,
-    }
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        let (a, b) = (v[n / 2 - 1], v[n / 2]);
-        if a.is_infinite() || b.is_infinite() {
-            b
-        } else {
-            0.5 * (a + b)
-        }
-    }
-}
-
-/// The median of `ratios` with a bootstrap interval from a fixed seed.
-pub fn ratio_stat(ratios: &[f64], seed: u64) -> RatioStat {
-    let mut state = seed ^ 0x9E37_79B9_7F4A_7C15;
-    let mut next = || {
-        // splitmix64
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+/// The spec's `[scoring]`, from `study.json`; the defaults when the directory has none.
+fn scoring(dir: &Path) -> Result<(Scoring, &'static str), StudyError> {
+    let path = dir.join("study.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok((Scoring::default(), "the defaults (no study.json)"));
     };
-    let n = ratios.len();
-    let mut medians: Vec<f64> = (0..if n > 1 { RESAMPLES } else { 0 })
-        .map(|_| {
-            let mut s: Vec<f64> = (0..n)
-                .map(|_| ratios[(next() % n as u64) as usize])
-                .collect();
-            median(&mut s)
-        })
-        .collect();
-    medians.sort_by(f64::total_cmp);
-    let q = |p: f64| {
-        if medians.is_empty() {
-            f64::NAN
-        } else {
-            medians[((medians.len() - 1) as f64 * p).round() as usize]
-        }
+    let bad = |reason: String| StudyError::Mismatch {
+        path: path.display().to_string(),
+        reason,
     };
-    RatioStat {
-        median: median(&mut ratios.to_vec()),
-        interval: [q(0.025), q(0.975)],
-        won: ratios.iter().filter(|r| **r < 1.0).count(),
-        records: n,
+    let manifest: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a study manifest: {e}")))?;
+    match manifest.pointer("/spec/scoring") {
+        None => Ok((Scoring::default(), "the defaults")),
+        Some(v) => serde_json::from_value(v.clone())
+            .map(|s| (s, "the spec's [scoring]"))
+            .map_err(|e| bad(format!("spec.scoring: {e}"))),
     }
 }
 
-/// The report of `dir/runs.csv` as Markdown; also written to `dir/report.md`.
+/// The report of `dir/runs.csv` as Markdown; also written to `dir/report.md`, with
+/// `dir/ties.csv` and the figures.
 pub fn report(dir: &Path) -> Result<String, StudyError> {
-    let runs = parse(&dir.join("runs.csv"))?;
+    let runs = runs::parse(&dir.join("runs.csv"))?;
+    let (scoring, source) = scoring(dir)?;
+    let floors = scoring.floors();
     let mut figures = Figures::default();
     let mut cells: BTreeMap<&str, Vec<&Run>> = BTreeMap::new();
     for r in &runs {
         cells.entry(r.cell.as_str()).or_default().push(r);
     }
-    let mut md = String::from(
-        "# Study report\n\nScore: the magnitude of the RMS attitude error, sqrt(roll^2 + pitch^2 + \
-         yaw^2). Each entry is the median over the cell's records of the controller's score over \
-         the comparator's, with a seeded bootstrap 95 % interval, and the records won (ratio < 1). \
-         A run that tripped or failed loses to one that completed. `best fixed (oracle)` is the \
-         best fixed master of each record chosen after the fact; `leave-one-out fixed` is the \
-         fixed master with the lowest median score on the cell's *other* records, the one a user \
-         could pick in advance.\n",
-    );
+    let mut md = intro(&floors, source);
+    let mut ties = String::from("cell,controller,comparator,metric,record\n");
     // Cells in the order of their axis values, numbers as numbers (600 before 1000).
     let mut cells: Vec<(&str, Vec<&Run>)> = cells.into_iter().collect();
     cells.sort_by(|(_, a), (_, b)| {
@@ -230,171 +111,231 @@ pub fn report(dir: &Path) -> Result<String, StudyError> {
             .find(|o| o.is_ne())
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    for (c, (cell, runs)) in cells.iter().enumerate() {
-        let mut by: BTreeMap<&str, BTreeMap<&str, Option<f64>>> = BTreeMap::new();
-        for r in runs {
-            by.entry(r.record.as_str())
-                .or_default()
-                .insert(r.controller.as_str(), r.score);
-        }
-        let records: Vec<&str> = by.keys().copied().collect();
-        let mut controllers: Vec<&str> = runs.iter().map(|r| r.controller.as_str()).collect();
-        controllers.sort();
-        controllers.dedup();
-        let fixed: Vec<&str> = controllers
-            .iter()
-            .copied()
-            .filter(|c| c.starts_with("fixed"))
-            .collect();
-        let score = |rec: &str, ctl: &str| by[rec].get(ctl).copied().flatten();
-        let key = |s: Option<f64>| s.unwrap_or(f64::INFINITY);
-        // Per record: each comparator's score.
-        let mut comparators: Vec<(String, Vec<Option<f64>>)> = Vec::new();
-        if !fixed.is_empty() {
-            let per = |f: &dyn Fn(&str) -> Option<f64>| records.iter().map(|r| f(r)).collect();
-            comparators.push((
-                "best fixed (oracle)".into(),
-                per(&|rec| {
-                    fixed
-                        .iter()
-                        .map(|f| score(rec, f))
-                        .min_by(|a, b| key(*a).total_cmp(&key(*b)))
-                        .flatten()
-                }),
-            ));
-            comparators.push((
-                "median fixed".into(),
-                per(&|rec| {
-                    let mut s: Vec<f64> = fixed.iter().map(|f| key(score(rec, f))).collect();
-                    let m = median(&mut s);
-                    m.is_finite().then_some(m)
-                }),
-            ));
-            comparators.push((
-                "leave-one-out fixed".into(),
-                per(&|rec| {
-                    let pick = fixed.iter().min_by(|a, b| {
-                        let med = |f: &str| {
-                            let mut s: Vec<f64> = records
-                                .iter()
-                                .filter(|r| **r != rec)
-                                .map(|r| key(score(r, f)))
-                                .collect();
-                            median(&mut s)
-                        };
-                        med(a).total_cmp(&med(b))
-                    });
-                    pick.and_then(|f| score(rec, f))
-                }),
-            ));
-        }
-        if controllers.contains(&"independent") {
-            comparators.push((
-                "independent".into(),
-                records.iter().map(|r| score(r, "independent")).collect(),
-            ));
-        }
-        for f in &fixed {
-            comparators.push((
-                (*f).to_string(),
-                records.iter().map(|r| score(r, f)).collect(),
-            ));
-        }
+    for (c, (name, runs)) in cells.iter().enumerate() {
+        let cell = Cell::new(runs);
+        let pareto = figures.pareto(c, &cell);
         let _ = writeln!(
             md,
-            "\n## {cell}\n\n{} records; runs that did not complete:",
-            records.len()
+            "\n## Cell {}: {name}\n\n{}",
+            c + 1,
+            cell_facts(&cell, &pareto)
         );
-        // Per controller, the records on which it did not complete: listed here, and framed in
-        // the regime map.
-        let stopped_counts: BTreeMap<String, usize> = controllers
-            .iter()
-            .map(|ctl| {
-                let n = records.iter().filter(|r| score(r, ctl).is_none()).count();
-                (ctl.to_string(), n)
-            })
-            .collect();
-        let stopped: Vec<String> = controllers
-            .iter()
-            .map(|ctl| (ctl, stopped_counts[*ctl]))
-            .filter(|(_, n)| *n > 0)
-            .map(|(ctl, n)| format!("{ctl} {n}"))
-            .collect();
+        trip_table(&mut md, &cell);
         let _ = writeln!(
             md,
-            "{}.\n",
-            if stopped.is_empty() {
-                "none".to_string()
-            } else {
-                stopped.join(", ")
-            }
-        );
-        let _ = writeln!(
-            md,
-            "| controller | {} |\n|---|{}",
-            comparators
+            "\nScores over each pair's common horizon: median ratio controller / comparator \
+             [95 % interval], wins/losses/ties, sign-test p.\n\n| controller | metric | {} |\n\
+             |---|---|{}",
+            COMPARATORS
                 .iter()
-                .map(|(n, _)| n.as_str())
+                .map(|k| format!("vs {k}"))
                 .collect::<Vec<_>>()
                 .join(" | "),
-            "---|".repeat(comparators.len())
+            "---|".repeat(COMPARATORS.len())
         );
-        for (k, ctl) in controllers.iter().enumerate() {
-            let mine: Vec<Option<f64>> = records.iter().map(|r| score(r, ctl)).collect();
-            let entries: Vec<String> = comparators
-                .iter()
-                .enumerate()
-                .map(|(j, (_, theirs))| {
-                    let ratios: Vec<f64> = mine
-                        .iter()
-                        .zip(theirs)
-                        .map(|(a, b)| ratio(*a, *b))
-                        .collect();
-                    let s = ratio_stat(&ratios, (c * 1000 + k * 37 + j) as u64);
-                    figures.stat(&runs[0].axes, ctl, &comparators[j].0, s);
-                    format!(
-                        "{} [{}, {}] ({}/{})",
-                        fmt(s.median),
-                        fmt(s.interval[0]),
-                        fmt(s.interval[1]),
-                        s.won,
-                        s.records
-                    )
-                })
-                .collect();
-            let _ = writeln!(md, "| {ctl} | {} |", entries.join(" | "));
-        }
-        let oracle = comparators
-            .iter()
-            .find(|(n, _)| n == "best fixed (oracle)")
-            .map(|(_, v)| v.clone());
-        figures.cell(CellRuns {
-            axes: runs[0].axes.clone(),
-            records: records.len(),
-            stopped: stopped_counts,
-            scores: oracle.map_or_else(Vec::new, |oracle| {
-                controllers
+        for (k, ctl) in compared(&cell).iter().enumerate() {
+            for (m, (metric, _)) in SCORES.iter().enumerate() {
+                let entries: Vec<String> = COMPARATORS
                     .iter()
-                    .flat_map(|ctl| {
-                        records
-                            .iter()
-                            .zip(&oracle)
-                            .map(|(r, o)| (ctl.to_string(), score(r, ctl), *o))
-                            .collect::<Vec<_>>()
+                    .enumerate()
+                    .map(|(j, comp)| {
+                        let seed = ((c * 1000 + k * 37 + j) * 8 + m) as u64;
+                        let Some(s) = cell.score(ctl, comp, m, floors[m], seed) else {
+                            return "-".to_string();
+                        };
+                        for rec in &s.tied_records {
+                            let _ = writeln!(ties, "\"{name}\",{ctl},{comp},{metric},{rec}");
+                        }
+                        if m == 0 {
+                            figures.stat(&runs[0].axes, ctl, comp, ratio_stat(&s));
+                        }
+                        entry(&s)
                     })
-                    .collect()
-            }),
-        });
+                    .collect();
+                let _ = writeln!(md, "| {ctl} | {metric} | {} |", entries.join(" | "));
+            }
+        }
+        figures.cell(cell_runs(&cell, &runs[0].axes));
     }
     for name in figures.write(dir)? {
         let _ = writeln!(md, "\n![{name}]({name})");
     }
-    crate::atomic::write(&dir.join("report.md"), md.as_bytes()).map_err(|e| StudyError::Io {
-        what: "writing",
-        path: dir.join("report.md"),
-        source: e.source,
-    })?;
+    let write = |file: &str, text: &str| {
+        crate::atomic::write(&dir.join(file), text.as_bytes()).map_err(|e| StudyError::Io {
+            what: "writing",
+            path: dir.join(file),
+            source: e.source,
+        })
+    };
+    write("ties.csv", &ties)?;
+    write("report.md", &md)?;
     Ok(md)
+}
+
+fn intro(floors: &[f64; 5], source: &str) -> String {
+    let floors: Vec<String> = SCORES
+        .iter()
+        .zip(floors)
+        .map(|((m, unit), f)| format!("{m} {f:e} {unit}"))
+        .collect();
+    format!(
+        "# Study report\n\nEvery controller that is not a fixed master, paired per record with \
+         three comparators: `leave-one-out fixed`, the fixed master with the lowest median \
+         attitude error on the cell's *other* records (the one a user could pick in advance); \
+         `best fixed (oracle)`, the best fixed master of each record chosen after the fact (one \
+         that did not trip first); and `independent` tracking. A pair is scored over the cycles \
+         both runs ran, up to the first trip of either; trips are counted in their own paired \
+         table with McNemar's exact test. Metrics: RMS attitude error (the magnitude over roll, \
+         pitch and yaw), RMS translation error against the wall-clock plan (the time base), and \
+         of the table's acceleration against the target, the worst axis's NRMSE, share of \
+         5 %-damped spectral ordinates outside the tolerance band, and PGA error ratio. A ratio \
+         below 1 is the controller's win. Both errors below the noise floor ({}; from {source}) \
+         is a tie, counted as a ratio of 1 and listed in `ties.csv`. The sign test leaves ties \
+         out.\n",
+        floors.join(", ")
+    )
+}
+
+/// The controllers compared: every one that is not a fixed master.
+fn compared<'a>(cell: &Cell<'a>) -> Vec<&'a str> {
+    cell.controllers
+        .iter()
+        .copied()
+        .filter(|c| !c.starts_with("fixed"))
+        .collect()
+}
+
+/// Records, amplified records, trips and saturation of a cell, and its Pareto figure.
+fn cell_facts(cell: &Cell<'_>, pareto: &Option<String>) -> String {
+    let runs: Vec<&Run> = cell
+        .records
+        .iter()
+        .flat_map(|r| cell.controllers.iter().filter_map(|c| cell.run(r, c)))
+        .collect();
+    let mut amplified: Vec<&str> = runs
+        .iter()
+        .filter(|r| r.scale.is_some_and(|s| s > 1.0))
+        .map(|r| r.record.as_str())
+        .collect();
+    amplified.dedup();
+    let per = |f: &dyn Fn(&Run) -> Option<String>| -> Vec<String> {
+        cell.controllers
+            .iter()
+            .filter_map(|c| {
+                let of: Vec<&Run> = cell.records.iter().filter_map(|r| cell.run(r, c)).collect();
+                let mut v: Vec<f64> = of
+                    .iter()
+                    .filter_map(|r| f(r).and_then(|t| t.parse().ok()))
+                    .collect();
+                (!v.is_empty()).then(|| format!("{c} {}", fmt(stats::median(&mut v))))
+            })
+            .collect()
+    };
+    let trips: Vec<String> = count_runs(cell, |r| r.is_some_and(Run::tripped))
+        .into_iter()
+        .map(|(c, n)| format!("{c} {n}"))
+        .collect();
+    let failed = runs.iter().filter(|r| r.full.is_none()).count();
+    format!(
+        "{} records, {} of them amplified past their recorded amplitude (scale > 1); runs \
+         that failed: {failed}.\n\nTrips per controller: {}.\n\nMedian share of saturated \
+         cycles (completed runs): {}.{}",
+        cell.records.len(),
+        amplified.len(),
+        trips.join(", "),
+        per(&|r| r.saturated.map(|s| s.to_string())).join(", "),
+        pareto
+            .as_ref()
+            .map_or_else(String::new, |f| format!("\n\nPareto figure: [{f}]({f})."))
+    )
+}
+
+/// Per controller, the records whose run (`None`: no run) `counts`.
+fn count_runs(cell: &Cell<'_>, counts: impl Fn(Option<&Run>) -> bool) -> Vec<(String, usize)> {
+    cell.controllers
+        .iter()
+        .map(|c| {
+            let n = cell
+                .records
+                .iter()
+                .filter(|r| counts(cell.run(r, c)))
+                .count();
+            (c.to_string(), n)
+        })
+        .collect()
+}
+
+fn trip_table(md: &mut String, cell: &Cell<'_>) {
+    let _ = writeln!(
+        md,
+        "\nTrips, paired (McNemar's exact test on the discordant pairs):\n\n| controller | \
+         comparator | both | only controller | only comparator | neither | p |\n\
+         |---|---|---|---|---|---|---|"
+    );
+    for ctl in compared(cell) {
+        for comp in COMPARATORS {
+            if let Some(t) = cell.trips(ctl, comp) {
+                let _ = writeln!(
+                    md,
+                    "| {ctl} | {comp} | {} | {} | {} | {} | {} |",
+                    t.both,
+                    t.only_controller,
+                    t.only_comparator,
+                    t.neither,
+                    fmt_p(t.p())
+                );
+            }
+        }
+    }
+}
+
+fn entry(s: &PairStat) -> String {
+    format!(
+        "{} [{}, {}] {}/{}/{} p={}",
+        fmt(s.median),
+        fmt(s.interval[0]),
+        fmt(s.interval[1]),
+        s.wins,
+        s.losses,
+        s.ties,
+        fmt_p(s.p)
+    )
+}
+
+fn ratio_stat(s: &PairStat) -> RatioStat {
+    RatioStat {
+        median: s.median,
+        interval: s.interval,
+        won: s.wins,
+        records: s.wins + s.losses + s.ties,
+    }
+}
+
+/// What the figures beyond the medians need of a cell.
+fn cell_runs(cell: &Cell<'_>, axes: &[(String, String)]) -> CellRuns {
+    let attitude = |r: Option<&Run>| {
+        r.filter(|r| r.outcome == "completed")
+            .and_then(|r| r.full.and_then(|(_, s)| s[0]))
+    };
+    let stopped = count_runs(cell, |r| attitude(r).is_none())
+        .into_iter()
+        .collect();
+    let scores = cell
+        .controllers
+        .iter()
+        .flat_map(|c| {
+            cell.records.iter().map(move |r| {
+                let oracle = cell.comparator("best fixed (oracle)", r);
+                (c.to_string(), attitude(cell.run(r, c)), attitude(oracle))
+            })
+        })
+        .collect();
+    CellRuns {
+        axes: axes.to_vec(),
+        records: cell.records.len(),
+        stopped,
+        scores,
+    }
 }
 
 fn fmt(v: f64) -> String {
@@ -402,33 +343,24 @@ fn fmt(v: f64) -> String {
         "-".into()
     } else if v.is_infinite() {
         "inf".into()
+    } else if v != 0.0 && (v.abs() < 1e-2 || v.abs() >= 1e4) {
+        format!("{v:.2e}")
     } else {
         format!("{v:.3}")
+    }
+}
+
+fn fmt_p(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_bootstrap_interval_holds_the_median_and_is_seeded() {
-        let ratios = [0.5, 0.7, 0.9, 1.1, 0.6, 0.8, 1.3];
-        let s = ratio_stat(&ratios, 7);
-        assert_eq!(s.median, 0.8);
-        assert!(s.interval[0] <= 0.8 && 0.8 <= s.interval[1], "{s:?}");
-        assert!(s.interval[0] >= 0.5 && s.interval[1] <= 1.3);
-        assert_eq!(s.won, 5);
-        assert_eq!(ratio_stat(&ratios, 7), s);
-    }
-
-    #[test]
-    fn a_run_that_did_not_complete_loses() {
-        assert_eq!(ratio(None, Some(1.0)), f64::INFINITY);
-        assert_eq!(ratio(Some(1.0), None), 0.0);
-        let mut v = [1.0, f64::INFINITY, f64::INFINITY];
-        assert_eq!(median(&mut v), f64::INFINITY);
-    }
 
     #[test]
     fn quoted_cells_split_as_written() {

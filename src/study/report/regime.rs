@@ -10,10 +10,13 @@ use super::figures::{drawing, CellRuns, Stat};
 use crate::report::heatmap::{write_png, HeatCell, HeatMap, Panel};
 use crate::study::StudyError;
 
-/// The map's x axis: how far the motors fall short.
-const X_KEY: &str = "servo.force_limit_n";
-/// The map's y axis: how large the motion is.
-const Y_KEY: &str = "motion.ground_motion.scale_fraction";
+/// The map's x axis, the first of these the study varies: how far the motors fall short.
+const X_KEYS: [&str; 2] = ["servo.force_limit_fraction", "servo.force_limit_n"];
+/// The map's y axis, likewise: how large the motion is, or how far the axes may fall behind.
+const Y_KEYS: [&str; 2] = [
+    "motion.ground_motion.scale_fraction",
+    "supervisor.following_error_m",
+];
 /// The comparators drawn, one row of panels each, when the study has them.
 const COMPARATORS: [&str; 3] = ["best fixed (oracle)", "leave-one-out fixed", "independent"];
 
@@ -53,7 +56,13 @@ pub(super) fn write(
         v.dedup();
         v
     };
-    let (xs, ys) = (distinct(X_KEY), distinct(Y_KEY));
+    let pick = |keys: [&'static str; 2]| {
+        keys.into_iter()
+            .find(|k| distinct(k).len() > 1)
+            .unwrap_or(keys[0])
+    };
+    let (x_key, y_key) = (pick(X_KEYS), pick(Y_KEYS));
+    let (xs, ys) = (distinct(x_key), distinct(y_key));
     if xs.is_empty() || ys.is_empty() || xs.len() * ys.len() < 2 {
         return Ok(Vec::new());
     }
@@ -63,7 +72,7 @@ pub(super) fn write(
             c.axes
                 .iter()
                 .map(|(k, _)| k.clone())
-                .filter(|k| k != X_KEY && k != Y_KEY && distinct(k).len() > 1)
+                .filter(|k| k != x_key && k != y_key && distinct(k).len() > 1)
                 .collect()
         })
         .unwrap_or_default();
@@ -86,8 +95,8 @@ pub(super) fn write(
     controllers.dedup();
     let at = |axes: &[(String, String)]| {
         (
-            value(axes, X_KEY).unwrap_or_default().to_string(),
-            value(axes, Y_KEY).unwrap_or_default().to_string(),
+            value(axes, x_key).unwrap_or_default().to_string(),
+            value(axes, y_key).unwrap_or_default().to_string(),
             others(axes, &varying),
         )
     };
@@ -110,18 +119,11 @@ pub(super) fn write(
         if comparators.is_empty() {
             continue;
         }
-        let mut map = HeatMap::new(
-            format!("{ctl}: median over records of its RMS attitude error over the comparator's"),
-            "force limit [N]",
-            "amplitude fraction [-]",
-        )
-        .x_ticks(xs.iter().copied())
-        .y_ticks(ys.iter().copied())
-        .columns(combos.len())
-        .legend(format!(
-            "blue: {ctl} better (ratio < 1), red: worse; framed: {ctl} did not complete on \
-             some records of the cell (counted as losses)"
-        ));
+        let mut map = HeatMap::new(format!("{ctl} / comparator, attitude"), x_key, y_key)
+            .x_ticks(xs.iter().copied())
+            .y_ticks(ys.iter().copied())
+            .columns(combos.len())
+            .legend(format!("median ratio; blue: {ctl} better; framed: trips"));
         for comparator in &comparators {
             for combo in &combos {
                 let mut grid = Vec::new();

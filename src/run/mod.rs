@@ -12,9 +12,15 @@ use std::time::Instant;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+mod metrics;
+mod pacer;
+
+pub use pacer::Pacer;
+
+use metrics::{pose_distance, Accumulator, SetpointHistory};
+
 use crate::axis::{AxisCommands, AxisStates};
 use crate::backend::{BackendError, PlantTruth, ServoBackend};
-use crate::cam::SolveOutcome;
 use crate::controller::{Controller, ControllerError, CycleReport, MasterSwitch};
 use crate::kinematics::KinematicsSettings;
 use crate::kinematics::{forward, KinematicsError, Pose};
@@ -228,80 +234,6 @@ impl RunObserver for Observers<'_> {
     }
 }
 
-/// Paces a run by the wall clock: after cycle k it waits until kT has passed since the first
-/// cycle, so that a simulated plant runs in real time (to watch it live, or to meet a live
-/// source) instead of as fast as it can. A cycle that is already late is not waited for, and
-/// the lateness is not made up; it is counted, and the wake-ups' lateness is kept for
-/// [`Pacer::timing`].
-#[derive(Debug, Default)]
-pub struct Pacer {
-    start: Option<(std::time::Instant, f64)>,
-    period_s: f64,
-    cycles: u64,
-    missed: u64,
-    lateness_ns: Vec<f32>,
-}
-
-/// Most wake-up latenesses kept for the percentiles (a day at 100 Hz is 8.6 million).
-const MAX_LATENESS_SAMPLES: usize = 1 << 20;
-
-impl Pacer {
-    /// A pacer that starts its clock at the first cycle it sees.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// The loop's timing as a real-time backend reports its own: cycles, missed deadlines
-    /// (a cycle whose work ended more than a period after it was due), and the wake-ups'
-    /// lateness (median, 99th percentile, largest).
-    pub fn timing(&self) -> crate::backend::CycleTiming {
-        let mut j = self.lateness_ns.clone();
-        j.sort_by(f32::total_cmp);
-        let pick = |q: f64| {
-            j.get(((j.len() as f64 - 1.0) * q).round() as usize)
-                .map_or(0.0, |v| f64::from(*v))
-        };
-        crate::backend::CycleTiming {
-            cycles: self.cycles,
-            missed_deadlines: self.missed,
-            working_counter_errors: 0,
-            late_outputs: 0,
-            distributed_clocks: false,
-            jitter_median_ns: pick(0.5),
-            jitter_p99_ns: pick(0.99),
-            jitter_max_ns: j.last().map_or(0.0, |v| f64::from(*v)),
-            round_trip_median_ns: 0.0,
-            round_trip_p99_ns: 0.0,
-            round_trip_max_ns: 0.0,
-        }
-    }
-}
-
-impl RunObserver for Pacer {
-    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), crate::run::ObserverError> {
-        let (start, t0) = *self
-            .start
-            .get_or_insert_with(|| (std::time::Instant::now(), frame.t_s));
-        if frame.cycle > 0 && self.period_s == 0.0 {
-            self.period_s = frame.t_s / frame.cycle as f64;
-        }
-        self.cycles += 1;
-        let due = (frame.t_s - t0).max(0.0);
-        let done = start.elapsed().as_secs_f64();
-        if self.period_s > 0.0 && done > due + self.period_s {
-            self.missed += 1;
-        }
-        if let Some(wait) = std::time::Duration::from_secs_f64(due).checked_sub(start.elapsed()) {
-            std::thread::sleep(wait);
-        }
-        if self.lateness_ns.len() < MAX_LATENESS_SAMPLES {
-            let late = (start.elapsed().as_secs_f64() - due).max(0.0);
-            self.lateness_ns.push((late * 1e9) as f32);
-        }
-        Ok(())
-    }
-}
-
 /// Roll, pitch and yaw values (rad).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Rpy {
@@ -321,7 +253,7 @@ pub struct FallbackCounts {
     /// No root with the right slope sign.
     pub no_root: usize,
     /// ... of which the master was ahead of the plan at the window's end (see
-    /// [`SolveOutcome::NoRoot`]): benign, unlike a master past a reversal.
+    /// [`crate::cam::SolveOutcome::NoRoot`]): benign, unlike a master past a reversal.
     pub no_root_master_ahead: usize,
     /// The master was nearly still.
     pub flat: usize,
@@ -377,6 +309,24 @@ pub struct RunSummary {
     pub fk_vs_body_pose_m: f64,
     /// Whether the run was stopped before the end of the plan (Ctrl-C, SIGTERM).
     pub stopped_early: bool,
+    /// The payload the controller's online estimate ended on (kg), when it estimates one.
+    pub payload_estimate_kg: Option<f64>,
+    /// How far the time index's advance per cycle strays from one period, at master switches
+    /// and elsewhere.
+    pub index_steps: IndexSteps,
+}
+
+/// The RMS deviation of the time index's advance per cycle from one period (s), over the
+/// cycles of a master switch and over the others: a switch re-derives the index from the new
+/// master's measured position, so a master deflected differently from the last moves it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct IndexSteps {
+    /// Over the cycles with a master switch (s).
+    pub rms_at_switches_s: f64,
+    /// Over the other cycles (s).
+    pub rms_elsewhere_s: f64,
+    /// Switch cycles counted.
+    pub switches: usize,
 }
 
 /// The result of a run.
@@ -539,7 +489,7 @@ pub fn run_fed_loop(
                 .max(0.0),
             setpoint_acceleration_m_s2: history.acceleration(&setpoints, period),
         };
-        acc.add(&errors, &states, &report, truth.as_ref());
+        acc.add(&errors, &states, &report, truth.as_ref(), period);
         if let Some(s) = report.switch {
             switches.push(s);
         }
@@ -575,145 +525,6 @@ pub fn run_fed_loop(
         &mut timings,
     );
     summary.stopped_early = stopped_early;
+    summary.payload_estimate_kg = controller.payload_estimate_kg();
     Ok(RunOutput { summary, switches })
-}
-
-#[derive(Default)]
-struct Accumulator {
-    n: usize,
-    sq: [f64; 3],
-    max: [f64; 3],
-    sq_trans: f64,
-    max_lag: f64,
-    saturated: usize,
-    fallbacks: FallbackCounts,
-    max_closure: f64,
-    min_clearance: Option<f64>,
-    fk_vs_body: f64,
-    max_setpoint_accel: f64,
-}
-
-/// The last two setpoint positions, newest first, for their second difference.
-#[derive(Default)]
-struct SetpointHistory {
-    prev: Option<[f64; AXES]>,
-    prev2: Option<[f64; AXES]>,
-}
-
-impl SetpointHistory {
-    /// The largest |p - 2 p1 + p2| / T^2 over the axes, once two setpoints came before `p`;
-    /// then remembers `p`.
-    fn acceleration(&mut self, p: &[f64; AXES], period_s: f64) -> Option<f64> {
-        let a = match (self.prev, self.prev2) {
-            (Some(p1), Some(p2)) => Some(
-                (0..AXES)
-                    .map(|i| ((p[i] - 2.0 * p1[i] + p2[i]) / (period_s * period_s)).abs())
-                    .fold(0.0, f64::max),
-            ),
-            _ => None,
-        };
-        self.prev2 = self.prev;
-        self.prev = Some(*p);
-        a
-    }
-}
-
-/// The largest distance between where two cockpit poses put an upper ball joint (m).
-fn pose_distance(platform: &Platform, a: &Pose, b: &Pose) -> f64 {
-    let (ia, ib) = (a.to_isometry(), b.to_isometry());
-    platform
-        .upper_joints_cockpit
-        .iter()
-        .map(|q| (ia * q - ib * q).norm())
-        .fold(0.0, f64::max)
-}
-
-impl Accumulator {
-    fn add(
-        &mut self,
-        errors: &CycleErrors,
-        states: &AxisStates,
-        report: &CycleReport,
-        truth: Option<&PlantTruth>,
-    ) {
-        for (c, e) in errors.attitude_rad.iter().enumerate() {
-            self.sq[c] += e * e;
-            self.max[c] = self.max[c].max(e.abs());
-        }
-        self.sq_trans += errors.translation_base_m.norm_squared();
-        self.n += 1;
-        self.max_lag = self.max_lag.max(errors.time_index_lag_s);
-        if let Some(a) = errors.setpoint_acceleration_m_s2 {
-            self.max_setpoint_accel = self.max_setpoint_accel.max(a);
-        }
-        if (0..AXES).any(|i| states[i].flags.force_saturated) {
-            self.saturated += 1;
-        }
-        match report.outcome {
-            Some(SolveOutcome::Chosen { .. }) => self.fallbacks.chosen_of_many += 1,
-            Some(SolveOutcome::NoRoot { master_ahead, .. }) => {
-                self.fallbacks.no_root += 1;
-                self.fallbacks.no_root_master_ahead += usize::from(master_ahead);
-            }
-            Some(SolveOutcome::Flat { .. }) => self.fallbacks.flat += 1,
-            _ => {}
-        }
-        if let Some(t) = truth {
-            self.max_closure = self.max_closure.max(t.max_closure_error_m);
-            if let Some(c) = t.min_clearance_m {
-                self.min_clearance = Some(self.min_clearance.map_or(c, |m: f64| m.min(c)));
-            }
-        }
-    }
-
-    fn finish(
-        &self,
-        controller: String,
-        backend: String,
-        period: f64,
-        cycles: usize,
-        master_switches: usize,
-        timings: &mut [f64],
-    ) -> RunSummary {
-        let n = self.n.max(1) as f64;
-        let rms = |c: usize| (self.sq[c] / n).sqrt();
-        timings.sort_by(f64::total_cmp);
-        let pick = |q: f64| {
-            if timings.is_empty() {
-                0.0
-            } else {
-                timings[((timings.len() - 1) as f64 * q).round() as usize]
-            }
-        };
-        RunSummary {
-            controller,
-            backend,
-            control_period_s: period,
-            cycles,
-            rms_attitude_error_rad: Rpy {
-                roll: rms(0),
-                pitch: rms(1),
-                yaw: rms(2),
-            },
-            max_attitude_error_rad: Rpy {
-                roll: self.max[0],
-                pitch: self.max[1],
-                yaw: self.max[2],
-            },
-            rms_translation_error_m: (self.sq_trans / n).sqrt(),
-            max_time_index_lag_s: self.max_lag,
-            master_switches,
-            saturated_fraction: self.saturated as f64 / n,
-            max_setpoint_acceleration_m_s2: self.max_setpoint_accel,
-            fallbacks: self.fallbacks,
-            controller_cycle_ns: Percentiles {
-                median: pick(0.5),
-                p99: pick(0.99),
-            },
-            max_closure_error_m: self.max_closure,
-            min_clearance_m: self.min_clearance,
-            fk_vs_body_pose_m: self.fk_vs_body,
-            stopped_early: false,
-        }
-    }
 }
