@@ -163,6 +163,56 @@ pub struct CycleErrors {
     pub setpoint_acceleration_m_s2: Option<f64>,
 }
 
+impl CycleErrors {
+    /// Actual against planned at the same wall-clock time, and the lag of a time index behind
+    /// the wall-clock time `wall_s` of its setpoints; no setpoint acceleration.
+    fn between(actual: &Pose, planned: &Pose, wall_s: f64, time_index_s: f64) -> Self {
+        let (a, p) = (actual.angles.to_array(), planned.angles.to_array());
+        Self {
+            attitude_rad: std::array::from_fn(|c| a[c] - p[c]),
+            translation_base_m: actual.position_base - planned.position_base,
+            time_index_lag_s: (wall_s - time_index_s).max(0.0),
+            setpoint_acceleration_m_s2: None,
+        }
+    }
+}
+
+/// The cockpit pose a cycle is judged at, and how far forward kinematics of the measured
+/// sliders lands from it.
+struct ActualPose {
+    pose: Pose,
+    /// 0 without ground truth, where the pose is the forward kinematics itself (m).
+    fk_vs_body_m: f64,
+}
+
+/// The simulator's ground truth where there is one (checked against forward kinematics of the
+/// measured sliders), else forward kinematics from `seed`.
+fn actual_pose(
+    platform: &Platform,
+    kinematics: &KinematicsSettings,
+    states: &AxisStates,
+    truth: Option<&PlantTruth>,
+    seed: &Pose,
+) -> Result<ActualPose, KinematicsError> {
+    let positions = crate::kinematics::SliderVector::from_fn(|i, _| states[i].position_m);
+    let fk = forward(
+        platform,
+        &positions,
+        truth.map_or(seed, |t| &t.cockpit),
+        kinematics,
+    )?;
+    Ok(match truth {
+        Some(t) => ActualPose {
+            pose: t.cockpit,
+            fk_vs_body_m: pose_distance(platform, &fk.pose, &t.cockpit),
+        },
+        None => ActualPose {
+            pose: fk.pose,
+            fk_vs_body_m: 0.0,
+        },
+    })
+}
+
 /// Sees every cycle (the recorder, a progress bar).
 pub trait RunObserver {
     /// Called after each cycle's write, with its outcome.
@@ -453,25 +503,10 @@ pub fn run_fed_loop(
         timings.push(started.elapsed().as_nanos() as f64);
 
         let truth = backend.truth();
-        let actual = match &truth {
-            Some(t) => {
-                let positions =
-                    crate::kinematics::SliderVector::from_fn(|i, _| states[i].position_m);
-                let fk = forward(platform, &positions, &t.cockpit, kinematics)
-                    .map_err(|source| RunError::Estimate { cycle: k, source })?;
-                acc.fk_vs_body = acc
-                    .fk_vs_body
-                    .max(pose_distance(platform, &fk.pose, &t.cockpit));
-                t.cockpit
-            }
-            None => {
-                let positions =
-                    crate::kinematics::SliderVector::from_fn(|i, _| states[i].position_m);
-                forward(platform, &positions, &seed, kinematics)
-                    .map_err(|source| RunError::Estimate { cycle: k, source })?
-                    .pose
-            }
-        };
+        let actual = actual_pose(platform, kinematics, &states, truth.as_ref(), &seed)
+            .map_err(|source| RunError::Estimate { cycle: k, source })?;
+        acc.fk_vs_body = acc.fk_vs_body.max(actual.fk_vs_body_m);
+        let actual = actual.pose;
         seed = actual;
         let (planned, planned_sliders_m, plan_end_s) = {
             let plan = plan.read();
@@ -479,15 +514,11 @@ pub fn run_fed_loop(
             (plan.motion(k).pose, sliders, plan.end_s())
         };
         let setpoints: [f64; AXES] = std::array::from_fn(|i| commands[i].position_m);
-        let a = actual.angles.to_array();
-        let p = planned.angles.to_array();
+        // The index is the setpoints' time; the wall clock for them is (k+1)T.
+        let wall_s = ((k + 1) as f64 * period).min(plan_end_s);
         let errors = CycleErrors {
-            attitude_rad: std::array::from_fn(|c| a[c] - p[c]),
-            translation_base_m: actual.position_base - planned.position_base,
-            // The index is the setpoints' time; the wall clock for them is (k+1)T.
-            time_index_lag_s: (((k + 1) as f64 * period).min(plan_end_s) - report.time_index_s)
-                .max(0.0),
             setpoint_acceleration_m_s2: history.acceleration(&setpoints, period),
+            ..CycleErrors::between(&actual, &planned, wall_s, report.time_index_s)
         };
         acc.add(&errors, &states, &report, truth.as_ref(), period);
         if let Some(s) = report.switch {

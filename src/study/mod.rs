@@ -220,8 +220,8 @@ impl Study {
             if emit_only.is_some_and(|only| !only.contains(&point.index)) {
                 continue;
             }
-            let series = result.as_ref().ok().and_then(PointRun::series);
-            let judged = match (series, &fidelity) {
+            let run = result.as_ref().ok();
+            let judged = match (run.and_then(PointRun::series), &fidelity) {
                 (Some(series), Some(settings)) => {
                     let own = series.len();
                     let mut ends: Vec<usize> = lengths
@@ -232,12 +232,24 @@ impl Study {
                         .collect();
                     ends.sort_unstable();
                     ends.dedup();
-                    ends.push(own);
-                    series.fidelity_until(settings, &ends).ok()
+                    // A completed run's own fidelity is the session's: judge only the horizons.
+                    let full = run.and_then(|r| r.run.as_ref().ok()).map(|r| r.fidelity);
+                    if full.is_none() {
+                        ends.push(own);
+                    }
+                    series
+                        .fidelity_until(settings, &ends)
+                        .ok()
+                        .and_then(|mut all| {
+                            let full = full.or_else(|| all.pop())?;
+                            Some((full, all))
+                        })
                 }
                 _ => None,
             };
-            let judged = judged.as_ref().and_then(|all| all.split_last());
+            let judged = judged
+                .as_ref()
+                .map(|(full, shorter)| (full, shorter.as_slice()));
             emit(Row::of(point, result, judged, *wall_s));
         }
     }
