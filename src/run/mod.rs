@@ -407,6 +407,27 @@ impl Drive<'_> {
     }
 }
 
+/// Configure and enable the backend, then (supervised) the soft start to the plan's first
+/// sliders.
+fn bring_up(
+    drive: &mut Drive<'_>,
+    plan: &SharedPlan,
+    stop: &AtomicBool,
+) -> Result<(), BackendError> {
+    let backend = drive.backend();
+    backend.configure()?;
+    backend.enable()?;
+    if let Drive::Supervised(s) = drive {
+        let first = plan.read().sliders_at(0);
+        let start: AxisCommands = std::array::from_fn(|i| crate::axis::AxisCommand {
+            position_m: first[i],
+            ..Default::default()
+        });
+        s.soft_start(&start, stop)?;
+    }
+    Ok(())
+}
+
 /// Runs `controller` against `drive` over the whole plan, or until `stop` is set (checked
 /// once per cycle, so a signal handler can end a run cleanly). The phases: configure, enable,
 /// soft start (supervised), the control cycles, stop and park (supervised), disable.
@@ -458,17 +479,7 @@ pub fn run_fed_loop(
             source,
         }
     };
-    let backend = drive.backend();
-    backend.configure().map_err(be(0))?;
-    backend.enable().map_err(be(0))?;
-    if let Drive::Supervised(s) = &mut drive {
-        let first = plan.read().sliders_at(0);
-        let start: AxisCommands = std::array::from_fn(|i| crate::axis::AxisCommand {
-            position_m: first[i],
-            ..Default::default()
-        });
-        s.soft_start(&start, stop).map_err(be(0))?;
-    }
+    bring_up(&mut drive, plan, stop).map_err(be(0))?;
     let backend = drive.backend();
 
     let mut acc = Accumulator::default();
