@@ -67,13 +67,18 @@ fn live_cycle(c: &mut Criterion) {
     let platform = Arc::new(Platform::shipped(&cfg.platform).expect("platform"));
     let log = FlightLog::from_file("builtin:assets/flights/c172_climbing_turn.csv").expect("log");
     let fresh = || {
+        let setup = sp120::live::FeedSetup {
+            platform: platform.clone(),
+            cueing: &cfg.cueing,
+            perception: &cfg.perception,
+            live: &cfg.live,
+            period_s: cfg.run.control_period_s,
+            window_points: cfg.controller.window_points,
+            deadline: sp120::mca::Deadline::Counted,
+        };
         let (feed, plan) = LiveFeed::start(
-            platform.clone(),
-            &cfg.cueing,
-            &cfg.live,
+            setup,
             Box::new(LogReplay::new(log.clone())),
-            cfg.run.control_period_s,
-            cfg.controller.window_points,
             &std::sync::atomic::AtomicBool::new(false),
         )
         .expect("feed");

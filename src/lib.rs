@@ -64,6 +64,7 @@ pub mod input;
 pub mod kinematics;
 pub mod live;
 pub mod loads;
+pub mod mca;
 pub mod motion;
 pub mod motion_tests;
 pub mod omct;

@@ -431,6 +431,7 @@ fn motion_source(config: &Config, platform: &Platform) -> Result<Source, Scenari
                 Box::new(FlightMotion::new(
                     &log,
                     &config.cueing,
+                    &config.perception,
                     &m.flight_csv,
                     platform,
                 )?),

@@ -142,6 +142,67 @@ fn presets_and_bad_settings() {
     };
     let e = s.validate().unwrap_err();
     assert_eq!(e.key, "cueing.tilt_rate_limit_rad_s");
+    // The MPC's settings are checked with the rest, each naming its key.
+    let mpc = CueingSettings::preset("mpc").unwrap();
+    assert_eq!(mpc.kind, sp120::cueing::CueingKind::Mpc);
+    for (bad, key) in [
+        (
+            sp120::cueing::MpcSettings {
+                horizon_steps: 0,
+                ..Default::default()
+            },
+            "cueing.mpc.horizon_steps",
+        ),
+        (
+            sp120::cueing::MpcSettings {
+                step_s: f64::NAN,
+                ..Default::default()
+            },
+            "cueing.mpc.step_s",
+        ),
+        (
+            sp120::cueing::MpcSettings {
+                perceived_weight: [1.0, 1.0, -1.0, 1.0, 1.0, 1.0],
+                ..Default::default()
+            },
+            "cueing.mpc.perceived_weight[2]",
+        ),
+        (
+            sp120::cueing::MpcSettings {
+                acceleration_weight: [0.0; 6],
+                ..Default::default()
+            },
+            "cueing.mpc.acceleration_weight",
+        ),
+        (
+            sp120::cueing::MpcSettings {
+                max_iterations: 0,
+                ..Default::default()
+            },
+            "cueing.mpc.max_iterations",
+        ),
+        (
+            sp120::cueing::MpcSettings {
+                time_budget_s: 0.0,
+                ..Default::default()
+            },
+            "cueing.mpc.time_budget_s",
+        ),
+    ] {
+        let s = CueingSettings {
+            mpc: bad,
+            ..mpc.clone()
+        };
+        assert_eq!(s.validate().unwrap_err().key, key);
+    }
+}
+
+#[test]
+fn the_shipped_cueing_section_is_the_classical_preset_and_the_mpc_defaults() {
+    // The code's defaults and assets/sp120.toml's are kept equal by this test alone.
+    let shipped = sp120::config::Config::shipped().unwrap().cueing;
+    assert_eq!(shipped, CueingSettings::default());
+    assert_eq!(shipped.mpc, sp120::cueing::MpcSettings::default());
 }
 
 const HEADER: &str =
@@ -247,6 +308,7 @@ fn a_washout_too_strong_for_the_workspace_is_scaled_back_smoothly_and_never_past
     let m = sp120::motion::FlightMotion::new(
         &log,
         &s.config.cueing,
+        &s.config.perception,
         &s.config.motion.flight_csv,
         &s.platform,
     )

@@ -212,10 +212,17 @@ fn the_pose_and_flight_log_readers_never_panic() {
     });
     let flight = include_str!("../assets/flights/c172_climbing_turn.csv");
     let head: String = flight.lines().take(60).collect::<Vec<_>>().join("\n");
-    let settings = sp120::cueing::CueingSettings::default();
+    let config = sp120::config::Config::shipped().unwrap();
+    let platform = sp120::platform::Platform::shipped(&config.platform).unwrap();
+    let limits = &config.motion.flight_csv;
+    let margins = sp120::mca::Margins {
+        stroke_margin_m: limits.stroke_margin_m,
+        gap_margin_m: limits.gap_margin_m,
+        min_link_clearance_m: limits.min_link_clearance_m,
+    };
     campaign("flight CSV", head.as_bytes(), |b| {
         if let Ok(log) = sp120::motion::FlightLog::parse(&text(b), "x.csv") {
-            let _ = log.cues(&settings);
+            let _ = log.cues(&config.cueing, &config.perception, &platform, margins);
         }
     });
 }

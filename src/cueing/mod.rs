@@ -27,6 +27,7 @@
 pub mod fgnetfdm;
 mod filter;
 pub mod gate;
+pub mod mpc;
 pub mod packet;
 pub mod perception;
 pub mod washout;
@@ -34,6 +35,7 @@ pub mod xplane;
 
 pub use filter::{Analog, Cascade, Section};
 pub use gate::{Gate, GateCounts, GateSettings};
+pub use mpc::{CueingKind, MpcSettings};
 pub use packet::{PacketError, Protocol};
 pub use washout::{soft_limit, Cue, Washout};
 
@@ -66,11 +68,15 @@ pub struct AircraftState {
     pub attitude_rad: [f64; 3],
 }
 
-/// The `[cueing]` section: the classical washout's parameters. The defaults are the
+/// The `[cueing]` section: which algorithm, the classical washout's parameters (which the
+/// model-predictive cueing falls back to) and the `[cueing.mpc]` table. The defaults are the
 /// `classical` preset (see [`CueingSettings::preset`] and `assets/sp120.toml`).
 #[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CueingSettings {
+    /// The algorithm: `classical` or `mpc`.
+    #[serde(default)]
+    pub kind: CueingKind,
     /// Scale on the specific force (surge, sway, heave), applied before everything else.
     pub translation_scale: [f64; 3],
     /// Limit on the scaled specific force's deviation from level flight, per axis (m/s^2).
@@ -100,6 +106,9 @@ pub struct CueingSettings {
     /// Soft excursion limits of the output about home: x, y, z (m), roll, pitch, yaw (rad);
     /// the cue is unchanged up to 70 % of each and never reaches it.
     pub excursion: [f64; 6],
+    /// Model-predictive cueing's parameters, used when `kind = "mpc"`.
+    #[serde(default)]
+    pub mpc: MpcSettings,
 }
 
 impl Default for CueingSettings {
@@ -108,8 +117,12 @@ impl Default for CueingSettings {
     }
 }
 
+/// The presets kept as `[cueing]` overlay files in `assets/cueing/`, each applied on top of
+/// the `classical` preset: what `sp120 tune` found, and the untuned MPC.
+const FILE_PRESETS: &[(&str, &str)] = &[("mpc", include_str!("../../assets/cueing/mpc.toml"))];
+
 /// The named presets.
-pub const PRESETS: &[&str] = &["classical", "gentle"];
+pub const PRESETS: &[&str] = &["classical", "gentle", "mpc"];
 
 impl CueingSettings {
     /// A named preset: `classical` (the default) or `gentle` (half the gains, slower washout,
@@ -140,6 +153,8 @@ impl CueingSettings {
             rotation_hp_rad_s: 1.0,
             rotation_hp_zeta: 1.0,
             excursion: [0.15, 0.15, 0.10, 0.20, 0.20, 0.30],
+            kind: CueingKind::Classical,
+            mpc: MpcSettings::default(),
         };
         match name {
             "classical" => Some(classical),
@@ -150,7 +165,10 @@ impl CueingSettings {
                 rotation_hp_rad_s: 0.7,
                 ..classical
             }),
-            _ => None,
+            _ => {
+                let (_, text) = FILE_PRESETS.iter().find(|(n, _)| *n == name)?;
+                overlay(&classical, text)
+            }
         }
     }
 
@@ -167,6 +185,7 @@ impl CueingSettings {
         triple("rotation_scale", &self.rotation_scale, true)?;
         triple("rotation_limit_rad_s", &self.rotation_limit_rad_s, true)?;
         triple("excursion", &self.excursion, false)?;
+        self.mpc.validate()?;
         positive(
             "cueing.translation_hp_rad_s",
             self.translation_hp_rad_s,
@@ -199,4 +218,24 @@ impl CueingSettings {
         }
         Ok(())
     }
+}
+
+/// `base` with the `[cueing]` table of the TOML `text` laid over it, key by key (tables
+/// merged, everything else replaced); `None` if the text is not such an overlay.
+fn overlay(base: &CueingSettings, text: &str) -> Option<CueingSettings> {
+    fn merge(into: &mut toml::Table, from: &toml::Table) {
+        for (k, v) in from {
+            match (into.get_mut(k), v) {
+                (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+                _ => {
+                    into.insert(k.clone(), v.clone());
+                }
+            }
+        }
+    }
+    let file: toml::Table = toml::from_str(text).ok()?;
+    let over = file.get("cueing")?.as_table()?;
+    let mut table = toml::Table::try_from(base).ok()?;
+    merge(&mut table, over);
+    table.try_into().ok()
 }

@@ -131,6 +131,12 @@ impl Washout {
         [v.x, v.y, v.z - G]
     }
 
+    /// The tilt-coordination angles, roll and pitch (rad): after [`Washout::start`], those of
+    /// the first state held for ever.
+    pub fn tilt_rad(&self) -> [f64; 2] {
+        self.tilt_rad
+    }
+
     /// One sample: the cue for `a`.
     pub fn step(&mut self, a: &AircraftState) -> Cue {
         let f = self.specific_force(a);

@@ -1,5 +1,5 @@
-//! The live feed: before every cycle, the states that arrived pass the gate, the washout takes
-//! one step on the newest, the workspace limiter scales the cue into the workspace, and the
+//! The live feed: before every cycle, the states that arrived pass the gate, the cueing (the
+//! classical washout or the MPC, [`crate::mca`]) takes one step on the newest, the workspace limiter scales the cue into the workspace, and the
 //! result becomes the plan's sample k + M; the plan past it is extrapolated.
 //!
 //! Sample indices: the first cue (the washout started in its steady state) fills samples 0 to
@@ -16,8 +16,10 @@ use nalgebra::Vector6;
 use super::cues::CueTrace;
 use super::source::{AircraftSource, SourceError};
 use super::LiveSettings;
-use crate::cueing::{AircraftState, CueingSettings, Gate, GateCounts, Washout};
+use crate::cueing::perception::VestibularSettings;
+use crate::cueing::{AircraftState, CueingSettings, Gate, GateCounts};
 use crate::loads::CockpitMotion;
+use crate::mca::{Deadline, Margins, Mca, McaContext, MpcReport};
 use crate::motion::sinusoid::euler_motion;
 use crate::plan::{Plan, PlanError, SharedPlan};
 use crate::platform::Platform;
@@ -89,13 +91,32 @@ pub struct Silence {
     pub noticed_s: f64,
 }
 
+/// What a feed is started with.
+#[derive(Clone)]
+pub struct FeedSetup<'a> {
+    /// The platform.
+    pub platform: Arc<Platform>,
+    /// `[cueing]`: which algorithm and its parameters.
+    pub cueing: &'a CueingSettings,
+    /// `[perception]`, which the MPC minimises the error of.
+    pub perception: &'a VestibularSettings,
+    /// `[live]`.
+    pub live: &'a LiveSettings,
+    /// The control period (s).
+    pub period_s: f64,
+    /// The cam window (points).
+    pub window_points: usize,
+    /// Whether the MPC's time budget is a deadline (a paced run) or only counted.
+    pub deadline: Deadline,
+}
+
 /// The feed: a [`PlanFeed`] for [`crate::run::run_fed_loop`].
 pub struct LiveFeed {
     platform: Arc<Platform>,
     settings: LiveSettings,
     source: Box<dyn AircraftSource>,
     gate: Gate,
-    washout: Washout,
+    mca: Mca,
     window_points: usize,
     period_s: f64,
     home: [f64; 6],
@@ -129,14 +150,19 @@ impl LiveFeed {
     /// feed with the plan of its first cue: the delay line of M + 1 samples and the
     /// extrapolated tail to N.
     pub fn start(
-        platform: Arc<Platform>,
-        cueing: &CueingSettings,
-        settings: &LiveSettings,
+        setup: FeedSetup<'_>,
         mut source: Box<dyn AircraftSource>,
-        period_s: f64,
-        window_points: usize,
         stop: &AtomicBool,
     ) -> Result<(Self, Plan), LiveFeedError> {
+        let FeedSetup {
+            platform,
+            cueing,
+            perception,
+            live: settings,
+            period_s,
+            window_points,
+            deadline,
+        } = setup;
         settings.validate()?;
         let mut gate = Gate::new(settings.gate());
         let waited = std::time::Instant::now();
@@ -160,15 +186,26 @@ impl LiveFeed {
             }
             std::thread::sleep(std::time::Duration::from_secs_f64(period_s));
         };
-        let mut washout = Washout::new(cueing, period_s)?;
-        washout.start(&first);
+        let mut mca = Mca::new(&McaContext {
+            cueing,
+            perception,
+            platform: &platform,
+            period_s,
+            margins: Margins {
+                stroke_margin_m: settings.stroke_margin_m,
+                gap_margin_m: settings.gap_margin_m,
+                min_link_clearance_m: settings.min_link_clearance_m,
+            },
+            deadline,
+        })?;
+        mca.start(&first);
         let home = platform.cockpit.home.to_array();
         let mut feed = Self {
             platform,
             settings: settings.clone(),
             source,
             gate,
-            washout,
+            mca,
             window_points,
             period_s,
             home,
@@ -220,6 +257,11 @@ impl LiveFeed {
         self.gate.counts
     }
 
+    /// What the MPC did, `None` for the classical washout.
+    pub fn mpc_report(&self) -> Option<MpcReport> {
+        self.mca.report()
+    }
+
     /// The source, for reports.
     pub fn source_name(&self) -> String {
         self.source.describe()
@@ -266,7 +308,7 @@ impl LiveFeed {
     /// One washout step on `a`, scaled into the workspace, with the derivatives of the last
     /// three poses; `first` settles the derivatives (the washout starts at rest).
     fn cue_motion(&mut self, a: &AircraftState, first: bool) -> CockpitMotion {
-        let cue = self.washout.step(a);
+        let cue = self.mca.step(a);
         // The scale follows what the pose needs through a critically damped second-order lag,
         // fast down and slow up: a scale that jumped would make the pose jump (a step of 1 %
         // at 0.15 m is 1.5 mm in one period, 15 m/s^2). So that the lag does not fall behind
@@ -277,7 +319,12 @@ impl LiveFeed {
         if first {
             self.last_offset = offset;
         }
-        let lead = 2.0 * self.settings.workspace_attack_s;
+        // The MPC's cue already looks ahead and keeps the margins along its horizon: a lead
+        // would only shave the poses it places on a bound while it slows down along it.
+        let lead = match self.mca {
+            Mca::Classical(_) => 2.0 * self.settings.workspace_attack_s,
+            Mca::Mpc(_) => 0.0,
+        };
         let heading = offset + (offset - self.last_offset) * (lead / self.period_s);
         self.last_offset = offset;
         let margins = self.margins();

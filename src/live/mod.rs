@@ -18,7 +18,7 @@ pub mod feed;
 pub mod source;
 
 pub use cues::{CueTrace, DeliveredTrace, PilotCues};
-pub use feed::{FeedCounts, LiveFeed, LiveFeedError};
+pub use feed::{FeedCounts, FeedSetup, LiveFeed, LiveFeedError};
 pub use source::{AircraftSource, SourceError, SourceSpec};
 
 use serde::Deserialize;

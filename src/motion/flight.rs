@@ -1,5 +1,5 @@
-//! A recorded flight turned into platform motion by the washout ([`crate::cueing`]): the
-//! `flight_csv` motion source.
+//! A recorded flight turned into platform motion by the cueing ([`crate::mca`]: the classical
+//! washout or the MPC): the `flight_csv` motion source.
 //!
 //! The log is the aircraft's motion at the pilot's reference point, one row per sample at a
 //! fixed period, with the documented header [`HEADER`] and `#` comment lines:
@@ -12,9 +12,11 @@ use serde::Deserialize;
 
 use super::pose_csv::PoseCsv;
 use super::{MotionError, MotionSource};
-use crate::cueing::{AircraftState, Cue, CueingSettings, Washout};
+use crate::cueing::perception::VestibularSettings;
+use crate::cueing::{AircraftState, Cue, CueingSettings};
 pub use crate::cueing::{MAX_ANGLE_RAD, MAX_RATE_RAD_S, MAX_SPECIFIC_FORCE_M_S2};
 use crate::loads::CockpitMotion;
+use crate::mca::{Deadline, Margins, Mca, McaContext};
 use crate::platform::Platform;
 use crate::pose::Pose;
 
@@ -126,16 +128,30 @@ impl FlightLog {
         })
     }
 
-    /// The washout's cue for every sample, the filters started in the first one's steady
-    /// state.
-    pub fn cues(&self, settings: &CueingSettings) -> Result<Vec<Cue>, MotionError> {
-        let mut washout =
-            Washout::new(settings, self.period_s).map_err(|e| MotionError::Setting {
-                key: e.key,
-                reason: e.reason,
-            })?;
-        washout.start(&self.samples[0]);
-        Ok(self.samples.iter().map(|s| washout.step(s)).collect())
+    /// The cueing's cue for every sample, started in the first one's steady state; the MPC
+    /// plans inside `margins` on `platform` with the perception model `perception`, at the
+    /// log's own period, its time budget only counted.
+    pub fn cues(
+        &self,
+        settings: &CueingSettings,
+        perception: &VestibularSettings,
+        platform: &Platform,
+        margins: Margins,
+    ) -> Result<Vec<Cue>, MotionError> {
+        let ctx = McaContext {
+            cueing: settings,
+            perception,
+            platform,
+            period_s: self.period_s,
+            margins,
+            deadline: Deadline::Counted,
+        };
+        let mut mca = Mca::new(&ctx).map_err(|e| MotionError::Setting {
+            key: e.key,
+            reason: e.reason,
+        })?;
+        mca.start(&self.samples[0]);
+        Ok(self.samples.iter().map(|s| mca.step(s)).collect())
     }
 }
 
@@ -188,6 +204,7 @@ impl FlightMotion {
     pub fn new(
         log: &FlightLog,
         settings: &CueingSettings,
+        perception: &VestibularSettings,
         limits: &FlightCsvSettings,
         platform: &Platform,
     ) -> Result<Self, MotionError> {
@@ -198,7 +215,12 @@ impl FlightMotion {
                 reason: "the home pose itself is outside the margins: loosen them".into(),
             });
         }
-        let cues = log.cues(settings)?;
+        let margins = Margins {
+            stroke_margin_m: limits.stroke_margin_m,
+            gap_margin_m: limits.gap_margin_m,
+            min_link_clearance_m: limits.min_link_clearance_m,
+        };
+        let cues = log.cues(settings, perception, platform, margins)?;
         let h = home.to_array();
         let at = |c: &Cue, s: f64| -> Pose {
             Pose::from_array(std::array::from_fn(|i| h[i] + s * c.pose_offset[i]))

@@ -46,33 +46,7 @@ pub enum SourceKind {
     FlightCsv,
 }
 
-/// Whether `pose` keeps every slider `stroke_margin_m` inside its limit switches, every two
-/// sliders on a guideway `gap_margin_m` more than their smallest gap apart, and every two links
-/// `min_link_clearance_m` apart: the margins a replayed motion (a ground motion's scale, a
-/// flight's washout) is fitted to.
-pub fn within_margins(
-    platform: &crate::platform::Platform,
-    pose: &crate::pose::Pose,
-    stroke_margin_m: f64,
-    gap_margin_m: f64,
-    min_link_clearance_m: f64,
-) -> bool {
-    let Ok(ik) = crate::kinematics::inverse(platform, pose) else {
-        return false;
-    };
-    let strokes = platform.sliders.iter().enumerate().all(|(i, sl)| {
-        let p = ik.sliders_m[i];
-        p >= sl.stroke_m[0] + stroke_margin_m && p <= sl.stroke_m[1] - stroke_margin_m
-    });
-    let gaps = platform.gap_pairs.iter().all(|&(a, b)| {
-        ik.sliders_m[b] - ik.sliders_m[a] >= platform.min_slider_gap_m + gap_margin_m
-    });
-    // The clearance costs ten times the inverse kinematics: only for poses that pass.
-    strokes
-        && gaps
-        && crate::kinematics::interference::link_clearance(platform, &ik).distance_m
-            >= min_link_clearance_m
-}
+pub use crate::kinematics::within_margins;
 
 /// The text of the motion file at `path`, an I/O error naming it.
 pub(crate) fn read_text(path: &str) -> Result<String, MotionError> {

@@ -114,8 +114,14 @@ impl AircraftSource for Sine {
 
 /// How long a run settles before it is measured (s): ten of the washout's slowest time
 /// constants, so that the start's transient has decayed below the smallest gains measured.
+/// The MPC has no filters of its own; the slowest dynamics its cost weighs (the canal's
+/// adaptation aside, which the held reference cancels) are the otolith's long time constant,
+/// so ten of those.
 pub fn settle_s(config: &Config) -> f64 {
     let c = &config.cueing;
+    if c.kind == crate::cueing::CueingKind::Mpc {
+        return 10.0 * config.perception.otolith_tau_l_s;
+    }
     let mut slowest = c
         .translation_hp_rad_s
         .min(c.rotation_hp_rad_s)

@@ -17,8 +17,10 @@ use crate::cueing::GateCounts;
 use crate::live::cues::{evaluate, perceive, workspace_use, CueThresholds};
 use crate::live::feed::Silence;
 use crate::live::{
-    AircraftSource, CueTrace, DeliveredTrace, FeedCounts, LiveFeed, PilotCues, SourceSpec,
+    AircraftSource, CueTrace, DeliveredTrace, FeedCounts, FeedSetup, LiveFeed, PilotCues,
+    SourceSpec,
 };
+use crate::mca::{Deadline, MpcReport};
 use crate::plan::SharedPlan;
 use crate::platform::{Platform, AXES};
 use crate::pose::Pose;
@@ -62,6 +64,9 @@ pub struct LiveFacts {
     pub perceived: Option<PerceptionMetrics>,
     /// The largest share of any slider's stroke the run swept.
     pub workspace_use: f64,
+    /// What the model-predictive cueing did (solves, fallbacks and why, solve times); `None`
+    /// for the classical washout.
+    pub mpc: Option<MpcReport>,
     /// The loop's wall-clock timing, when paced.
     pub pacing: Option<CycleTiming>,
 }
@@ -140,15 +145,20 @@ pub fn live_from(
 ) -> Result<LiveOutcome, SessionError> {
     let platform = Arc::new(platform);
     let period_s = config.run.control_period_s;
-    let (feed, plan) = LiveFeed::start(
-        platform.clone(),
-        &config.cueing,
-        &config.live,
-        source,
+    let setup = FeedSetup {
+        platform: platform.clone(),
+        cueing: &config.cueing,
+        perception: &config.perception,
+        live: &config.live,
         period_s,
-        config.controller.window_points,
-        stop,
-    )?;
+        window_points: config.controller.window_points,
+        deadline: if options.realtime {
+            Deadline::Enforced
+        } else {
+            Deadline::Counted
+        },
+    };
+    let (feed, plan) = LiveFeed::start(setup, source, stop)?;
     let feed = feed.until(config.run.duration_s, config.run.max_cycles);
     let live_settings = config.live.clone();
     let perception = config.perception.clone();
@@ -182,6 +192,7 @@ pub fn live_from(
             demanded_vs_delivered: evaluate(&feed.trace, &delivered.poses, period_s, &thresholds),
             perceived,
             workspace_use: workspace_use(&delivered.sliders_m, &strokes_m),
+            mpc: feed.mpc_report(),
             pacing: pacer.as_ref().map(Pacer::timing),
         })
     };

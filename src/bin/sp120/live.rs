@@ -29,7 +29,7 @@ pub struct LiveArgs {
     /// [live] lookahead_periods).
     #[arg(long, value_name = "M")]
     pub lookahead: Option<usize>,
-    /// A [cueing] preset (classical, gentle) or a TOML overlay file holding a [cueing] table
+    /// A [cueing] preset (classical, gentle, mpc) or a TOML overlay file holding a [cueing] table
     /// (default: the config's [cueing]).
     #[arg(long, value_name = "PRESET|FILE")]
     pub cueing: Option<String>,
@@ -255,6 +255,25 @@ fn print_live(r: &LiveReport) {
                 100.0 * p.false_cue_share[c]
             );
         }
+    }
+    if let Some(m) = &l.mpc {
+        let us = |t: Option<f64>| t.map_or_else(|| "-".to_string(), |t| format!("{:.0}", t * 1e6));
+        println!(
+            "mpc: {} periods, {} unconstrained, {} interior-point solves, {} fallbacks to the washout ({} kinematics, {} iterations, {} time, {} numerical), {} with slack, {} over the time budget | solve median {} us, p99 {} us, max {} us",
+            m.solves,
+            m.unconstrained,
+            m.interior_point_solves,
+            m.fallbacks,
+            m.fallback_setup,
+            m.fallback_iterations,
+            m.fallback_time,
+            m.fallback_numerical,
+            m.slack_used,
+            m.over_budget,
+            us(m.solve_time_median_s),
+            us(m.solve_time_p99_s),
+            us(m.solve_time_max_s)
+        );
     }
     if let Some(t) = &l.pacing {
         println!(

@@ -18,7 +18,7 @@ pub struct OmctArgs {
     /// The frequencies (rad/s), comma-separated (default: the standard's twelve, 0.1 to 15.85).
     #[arg(long, value_name = "W,W,...")]
     pub frequencies: Option<String>,
-    /// A [cueing] preset (classical, gentle) or a TOML overlay file holding a [cueing] table.
+    /// A [cueing] preset (classical, gentle, mpc) or a TOML overlay file holding a [cueing] table.
     #[arg(long, value_name = "PRESET|FILE")]
     pub cueing: Option<String>,
     /// switching, fixed, fixed:i, independent or governed (default: the config's).
