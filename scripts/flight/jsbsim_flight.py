@@ -2,17 +2,18 @@
 """Generate a motion-cueing flight log from a shipped JSBSim script.
 
 Runs one of the scripts that ship with PyPI's ``jsbsim`` package (default
-``c1723``: Cessna 172 take-off, runway turn, rotation and climb), samples
-the flight model at exactly ``--rate`` Hz, and writes a CSV with the
-specific force and body rates at the pilot's eyepoint plus the Euler
-attitude:
+``c1723``: Cessna 172 take-off, runway turn, rotation and climb; the shipped
+logs also fly ``c172_cross_wind``, ``c172_elevator_doublet``, ``f16_test`` and
+``B747_script1``), samples the flight model at exactly ``--rate`` Hz, and
+writes a CSV with the specific force and body rates at the pilot's eyepoint
+plus the Euler attitude:
 
     time_s,fx_m_s2,fy_m_s2,fz_m_s2,p_rad_s,q_rad_s,r_rad_s,roll_rad,pitch_rad,yaw_rad
 
 Usage (from the repository root):
 
     python3 scripts/flight/jsbsim_flight.py [--script c1723] [--start 0] \\
-        [--duration 90] [--rate 100] --out assets/flights/NAME.csv
+        [--duration 90] [--rate 100] [--past-end] [--anti-alias] --out assets/flights/NAME.csv
 
 Needs ``pip install jsbsim`` (the shipped logs were made with 1.3.3).
 
@@ -39,6 +40,20 @@ Conventions (checked against JSBSim 1.3.3; evidence also in assets/flights/READM
   between ~0 and ~6.283 while the c1723 aircraft sits on the runway at
   heading ~0; a motion platform must not see that jump.  ``--raw-yaw``
   writes psi-rad verbatim instead.
+* Refused, and nothing written: an aircraft without an EYEPOINT (exit 2:
+  n-pilot-* would then be at the structural origin, not at the pilot); and
+  (exit 1) a value past what sp120's FlightLog accepts (a specific force past
+  10 g, a rate past 10 rad/s, an angle past 7 rad) or a roll, pitch or yaw
+  that moves by more than pi/2 between two rows (an Euler angle wrapping at
+  +-pi in inverted flight, or flipping through the vertical).
+* ``--anti-alias`` writes each row's specific force and rates as the mean
+  of the model steps around it, weighted 1/4, 1/2, 1/4 at 100 Hz from a
+  200 Hz model, instead of the row's own step: c172_cross_wind's braked
+  wheels chatter from one step to the next, and sampling every second step
+  would hold one phase of that chatter.
+* ``--past-end`` lets a window run past the script's <run end>: JSBSim goes
+  on integrating with the script's last settings and fires no more events
+  (c172_cross_wind is 25 s long; its last event ends at 11 s).
 
 Determinism: JSBSim is run single-threaded with the script's own random
 seed, the integration step is fixed, and the header holds no wall-clock
@@ -60,7 +75,15 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 G0 = 9.80665  # standard gravity, m/s^2 (JSBSim's StandardGravity, 32.174049 ft/s^2)
+# What src/motion/flight.rs (FlightLog) accepts: cueing::MAX_SPECIFIC_FORCE_M_S2, MAX_RATE_RAD_S,
+# MAX_ANGLE_RAD.
+MAX_SPECIFIC_FORCE = 10 * G0
+MAX_RATE = 10.0
+MAX_ANGLE = 7.0
+MAX_ANGLE_STEP = math.pi / 2  # rad between two rows: more is a wrap or a flip, not motion
 SHIPPED_VERSION = "1.3.3"
+# The scripts assets/flights/ is made from.
+SHIPPED_SCRIPTS = ("c1723", "c172_cross_wind", "c172_elevator_doublet", "f16_test", "B747_script1")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 COLUMNS = ("time_s", "fx_m_s2", "fy_m_s2", "fz_m_s2", "p_rad_s", "q_rad_s",
            "r_rad_s", "roll_rad", "pitch_rad", "yaw_rad")
@@ -112,6 +135,12 @@ def parse_args(argv):
     ap.add_argument("--digits", default="6", help="significant digits per value (3-17); default 6")
     ap.add_argument("--date", default=None,
                     help="date for the header, YYYY-MM-DD (default: SOURCE_DATE_EPOCH, else today UTC)")
+    ap.add_argument("--past-end", action="store_true",
+                    help="let the window run past the script's end time (JSBSim integrates on "
+                         "with the script's last settings; no more events fire)")
+    ap.add_argument("--anti-alias", action="store_true",
+                    help="write each row's specific force and rates as the centred triangular "
+                         "mean of the model steps around it instead of its own step's")
     ap.add_argument("--raw-yaw", action="store_true",
                     help="write attitude/psi-rad as is ([0, 2*pi), wraps) instead of unwrapped")
     ap.add_argument("--root", default=None,
@@ -183,6 +212,34 @@ def script_meta(path: Path) -> dict:
             "initialize": use.get("initialize", ""), "start": start, "end": end, "dt": dt}
 
 
+def eyepoint_defined(root: Path, aircraft: str) -> bool:
+    """Whether the aircraft's own file has <metrics><location name="EYEPOINT">."""
+    path = root / "aircraft" / aircraft / f"{aircraft}.xml"
+    try:
+        metrics = ET.parse(path).getroot().find("metrics")
+    except (OSError, ET.ParseError) as e:
+        _fail(f"cannot read the aircraft file {path}: {e}")
+    return metrics is not None and any(
+        loc.get("name") == "EYEPOINT" for loc in metrics.findall("location"))
+
+
+def implausible(rows, raw_yaw: bool):
+    """Why the rows are not a log FlightLog accepts, or None: its bounds, and no Euler jump."""
+    names = COLUMNS
+    for n, row in enumerate(rows):
+        for c, x in enumerate(row[1:], start=1):
+            limit = MAX_SPECIFIC_FORCE if c <= 3 else MAX_RATE if c <= 6 else MAX_ANGLE
+            if abs(x) > limit:
+                return f"{names[c]} = {x:g} at time_s={row[0]:g} is past FlightLog's bound {limit:g}"
+        if n:
+            for c in (7, 8) if raw_yaw else (7, 8, 9):
+                if abs(row[c] - rows[n - 1][c]) > MAX_ANGLE_STEP:
+                    return (f"{names[c]} jumps from {rows[n - 1][c]:g} to {row[c]:g} at "
+                            f"time_s={row[0]:g} (an Euler angle wrapped or flipped): choose "
+                            "another window")
+    return None
+
+
 def rel_to_repo(p: Path) -> str:
     p = p.resolve()
     try:
@@ -200,8 +257,22 @@ def canonical_command(a) -> str:
         parts += ["--digits", str(a.digits)]
     if a.raw_yaw:
         parts.append("--raw-yaw")
+    if a.past_end:
+        parts.append("--past-end")
+    if a.anti_alias:
+        parts.append("--anti-alias")
     parts += ["--date", a.date, "--out", rel_to_repo(a.out)]
     return " ".join(parts)
+
+
+def triangle_mean(seen: dict, step: int, k: int) -> list:
+    """fx, fy, fz (m/s^2), p, q, r at `step`, each the mean of the model steps within k of it
+    weighted k - |j| (at k = 2: 1/4, 1/2, 1/4), which cancels a chatter from one model step to
+    the next; where the run has no such step (before its first), over the steps it has."""
+    w = {j: k - abs(j) for j in range(1 - k, k) if step + j in seen}
+    total = sum(w.values())
+    means = [sum(wj * seen[step + j][c] for j, wj in w.items()) / total for c in range(6)]
+    return [m * G0 for m in means[:3]] + means[3:]
 
 
 def simulate(a, jsbsim, root: Path, meta: dict):
@@ -213,9 +284,17 @@ def simulate(a, jsbsim, root: Path, meta: dict):
     dt = 1.0 / (a.rate * k)
     t_first = meta["start"] + a.start
     t_last = t_first + a.duration
-    if t_last > meta["end"] + 1e-9:
-        _fail(f"--start + --duration = {a.start + a.duration:g} s runs past the end of script "
-              f"{a.script} ({meta['end']:g} s)")
+    # --anti-alias: the model steps either side of a row that its force and rates average.
+    taps = k - 1 if a.anti_alias else 0
+    if a.anti_alias and not taps:
+        _fail(f"--anti-alias needs at least two model steps per row; at --rate {a.rate:g} Hz "
+              f"script {a.script} (dt {meta['dt']:g} s) takes one")
+    if t_last + taps * dt > meta["end"] + 1e-9 and not a.past_end:
+        _fail(f"--start + --duration = {a.start + a.duration:g} s"
+              + (f" and the {taps} step(s) --anti-alias averages after it"
+                 if taps and t_last <= meta["end"] + 1e-9 else "")
+              + f" run past the end of script {a.script} ({meta['end']:g} s); --past-end lets "
+              "the model run on")
 
     work = Path(tempfile.mkdtemp(prefix="jsbsim_flight_"))
     old_cwd = os.getcwd()
@@ -246,11 +325,14 @@ def simulate(a, jsbsim, root: Path, meta: dict):
         eye = tuple(get(f"metrics/eyepoint-{c}-in") for c in "xyz")
 
         rows = []
+        seen = {}  # step -> its n-pilot-* and p, q, r, for --anti-alias
         step = 0
         first_step = a.n_skip * k
         last_step = (a.n_skip + a.n_samples) * k
         yaw_prev = None
         while True:
+            if taps and step >= first_step - taps:
+                seen[step] = [get(p) for p in PROPS[:6]]
             if step >= first_step and (step - first_step) % k == 0:
                 i = (step - first_step) // k
                 t_sim = fdm.get_sim_time()
@@ -264,12 +346,14 @@ def simulate(a, jsbsim, root: Path, meta: dict):
                 yaw_prev = psi
                 rows.append([i / a.rate, v[0] * G0, v[1] * G0, v[2] * G0,
                              v[3], v[4], v[5], v[6], v[7], psi])
-            if step >= last_step:
+            if step >= last_step + taps:
                 break
-            if not fdm.run():
+            if not fdm.run() and not (a.past_end and fdm.get_sim_time() > meta["end"]):
                 raise RuntimeError(f"script {a.script} stopped at t={fdm.get_sim_time():g} s "
                                    f"before the requested {t_last:g} s")
             step += 1
+        for i, row in enumerate(rows if taps else []):
+            row[1:7] = triangle_mean(seen, first_step + i * k, k)
         return rows, {"dt": dt, "k": k, "eye": eye, "version": fdm.get_version()}
     finally:
         if saved_stdout is not None:
@@ -282,6 +366,8 @@ def simulate(a, jsbsim, root: Path, meta: dict):
 
 def header_lines(a, meta, info, pkg_version) -> list:
     ex, ey, ez = info["eye"]
+    k = info["k"]
+    weights = " ".join(f"{k - abs(j)}/{k * k}" for j in range(1 - k, k))
     yaw_doc = ("attitude/psi-rad verbatim, [0, 2*pi), wraps" if a.raw_yaw else
                "attitude/psi-rad unwrapped to a continuous angle (== psi-rad mod 2*pi)")
     return [
@@ -297,6 +383,15 @@ def header_lines(a, meta, info, pkg_version) -> list:
         + f"; JSBSim integration dt "
         f"= 1/{a.rate * info['k']:g} s (script's own dt {meta['dt']:g} s), one row every "
         f"{info['k']} step(s)",
+    ] + ([
+        f"# past the script's end: its <run> ends at {meta['end']:g} s; after that JSBSim "
+        "integrated on with the script's last settings and fired no more events (--past-end)",
+    ] if meta["start"] + a.start + a.duration > meta["end"] + 1e-9 else []) + ([
+        f"# anti-alias: fx_m_s2 .. r_rad_s are each row's {2 * info['k'] - 1} model steps "
+        f"centred on it, weighted {weights} "
+        "(a chatter of the model from one step to the next cancels); the angles are the row's "
+        "own step (--anti-alias)",
+    ] if a.anti_alias else []) + [
         f"# reference point: pilot eyepoint, aircraft structural frame x={ex:g} y={ey:g} z={ez:g} in "
         "(JSBSim's n-pilot-* point)",
         "# frame: aircraft BODY axes, x forward, y right, z down (FRD); Euler angles w.r.t. "
@@ -340,9 +435,12 @@ def main(argv=None) -> int:
         if not spath.is_file():
             names = sorted(p.stem for p in (root / "scripts").glob("*.xml"))
             c172 = [n for n in names if n.startswith("c172")]
-            _fail(f"no script {a.script!r} in {root / 'scripts'}; Cessna 172 scripts: "
-                  f"{', '.join(c172)}")
+            _fail(f"no script {a.script!r} in {root / 'scripts'}; the shipped logs fly "
+                  f"{', '.join(SHIPPED_SCRIPTS)}; Cessna 172 scripts: {', '.join(c172)}")
         meta = script_meta(spath)
+        if not eyepoint_defined(root, meta["aircraft"]):
+            _fail(f"aircraft {meta['aircraft']!r} of script {a.script} defines no EYEPOINT: "
+                  "n-pilot-* would be at the structural origin, not at the pilot")
         rows, info = simulate(a, jsbsim, root, meta)
     except UsageError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -355,6 +453,10 @@ def main(argv=None) -> int:
         if not all(math.isfinite(x) for x in row):
             print(f"error: non-finite value at time_s={row[0]:g}; nothing written", file=sys.stderr)
             return 1
+    why = implausible(rows, a.raw_yaw)
+    if why:
+        print(f"error: {why}; nothing written", file=sys.stderr)
+        return 1
     fmt = f"%.{a.digits}g"
     lines = header_lines(a, meta, info, pkg_version)
     lines.append(",".join(COLUMNS))
