@@ -22,16 +22,32 @@ use crate::pose::Pose;
 pub const HEADER: &str =
     "time_s,fx_m_s2,fy_m_s2,fz_m_s2,p_rad_s,q_rad_s,r_rad_s,roll_rad,pitch_rad,yaw_rad";
 
-/// The shipped flights (JSBSim's Cessna 172, `assets/flights/README.md`), built into the
-/// binary so that they run from any directory.
+/// The shipped flights (JSBSim 1.3.3's Cessna 172, F-16 and Boeing 747,
+/// `assets/flights/README.md`), built into the binary so that they run from any directory.
 pub const BUILTIN: &[(&str, &str)] = &[
+    (
+        "builtin:assets/flights/b747_takeoff_run.csv",
+        include_str!("../../assets/flights/b747_takeoff_run.csv"),
+    ),
     (
         "builtin:assets/flights/c172_climbing_turn.csv",
         include_str!("../../assets/flights/c172_climbing_turn.csv"),
     ),
     (
+        "builtin:assets/flights/c172_crosswind_at_rest.csv",
+        include_str!("../../assets/flights/c172_crosswind_at_rest.csv"),
+    ),
+    (
+        "builtin:assets/flights/c172_elevator_aileron_doublets.csv",
+        include_str!("../../assets/flights/c172_elevator_aileron_doublets.csv"),
+    ),
+    (
         "builtin:assets/flights/c172_takeoff_climb.csv",
         include_str!("../../assets/flights/c172_takeoff_climb.csv"),
+    ),
+    (
+        "builtin:assets/flights/f16_takeoff_to_inverted.csv",
+        include_str!("../../assets/flights/f16_takeoff_to_inverted.csv"),
     ),
 ];
 
