@@ -12,23 +12,9 @@ mod common;
 
 use std::process::{Command, Stdio};
 
-fn python() -> Option<String> {
-    let p = std::env::var("SP120_JSBSIM_PYTHON").ok()?;
-    let ok = Command::new(&p)
-        .args(["-c", "import jsbsim"])
-        .status()
-        .is_ok_and(|s| s.success());
-    ok.then_some(p)
-}
-
 #[test]
 fn jsbsim_flies_a_c172_live_through_the_washout_over_fgnetfdm() {
-    let Some(py) = python() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must run the JSBSim test: set SP120_JSBSIM_PYTHON to a Python with jsbsim"
-        );
-        eprintln!("skipped: SP120_JSBSIM_PYTHON does not name a Python with jsbsim");
+    let Some(py) = common::jsbsim_python() else {
         return;
     };
     let port = std::net::UdpSocket::bind("127.0.0.1:0")

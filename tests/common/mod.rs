@@ -246,3 +246,22 @@ pub fn a_plot_path_under_a_file_is_refused_naming_it(name: &str, args: &[&str]) 
     assert!(err.contains(plots.to_str().unwrap()), "{name}: {err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The Python with `jsbsim` that `SP120_JSBSIM_PYTHON` names (`.ci/run` sets it). Without one
+/// the test is skipped, saying so, except under CI (`CI` set), where it fails.
+pub fn jsbsim_python() -> Option<String> {
+    let found = std::env::var("SP120_JSBSIM_PYTHON").ok().filter(|p| {
+        std::process::Command::new(p)
+            .args(["-c", "import jsbsim"])
+            .status()
+            .is_ok_and(|s| s.success())
+    });
+    if found.is_none() {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must run the JSBSim tests: set SP120_JSBSIM_PYTHON to a Python with jsbsim"
+        );
+        eprintln!("skipped: SP120_JSBSIM_PYTHON does not name a Python with jsbsim");
+    }
+    found
+}
