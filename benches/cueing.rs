@@ -4,6 +4,7 @@
 //! limiter, the plan's new sample and its extrapolated tail) and the ECAM controller's update
 //! on the grown plan. The baseline in the same run is the inverse kinematics alone, so the
 //! ratios survive a noisy machine; issue 16's target for the whole live cycle is under 50 us.
+//! And one cueing step, classical and MPC, over the shipped flights.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sp120::config::Config;
@@ -120,5 +121,73 @@ fn live_cycle(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench, live_cycle);
+/// One cueing step over the shipped flights' states, one after another (a fresh algorithm at
+/// each flight's start, outside the timing): the classical washout and the MPC at the shipped
+/// horizon, on the same states in the same run. The MPC's issue-27 budget: median <= 1 ms.
+fn mca_step(c: &mut Criterion) {
+    use sp120::cueing::CueingKind;
+    use sp120::mca::{Deadline, Margins, Mca, McaContext};
+    use sp120::motion::FlightLog;
+    let cfg = Config::shipped().expect("config");
+    let platform = Platform::shipped(&cfg.platform).expect("platform");
+    let logs: Vec<FlightLog> = sp120::motion::flight::BUILTIN
+        .iter()
+        .map(|(name, _)| FlightLog::from_file(name).expect("log"))
+        .collect();
+    let margins = Margins {
+        stroke_margin_m: cfg.live.stroke_margin_m,
+        gap_margin_m: cfg.live.gap_margin_m,
+        min_link_clearance_m: cfg.live.min_link_clearance_m,
+    };
+    for (label, kind) in [
+        ("classical washout step", CueingKind::Classical),
+        ("mpc step", CueingKind::Mpc),
+    ] {
+        let mut cueing = cfg.cueing.clone();
+        cueing.kind = kind;
+        let fresh = |log: &FlightLog| {
+            let mut m = Mca::new(&McaContext {
+                cueing: &cueing,
+                perception: &cfg.perception,
+                platform: &platform,
+                period_s: log.period_s,
+                margins,
+                deadline: Deadline::Counted,
+            })
+            .expect("mca");
+            m.start(&log.samples[0]);
+            m
+        };
+        // Where the walk through the flights stands, kept across criterion's samples so
+        // that every stretch of every flight is timed, not only their starts.
+        let (mut flight, mut next) = (0, 0);
+        let mut m = fresh(&logs[0]);
+        c.bench_function(label, |b| {
+            b.iter_custom(|iters| {
+                let mut total = std::time::Duration::ZERO;
+                let mut done = 0u64;
+                while done < iters {
+                    let log = &logs[flight];
+                    if next == log.samples.len() {
+                        flight = (flight + 1) % logs.len();
+                        next = 0;
+                        m = fresh(&logs[flight]);
+                        continue;
+                    }
+                    let n = ((iters - done) as usize).min(log.samples.len() - next);
+                    let started = std::time::Instant::now();
+                    for s in &log.samples[next..next + n] {
+                        black_box(m.step(black_box(s)));
+                    }
+                    total += started.elapsed();
+                    done += n as u64;
+                    next += n;
+                }
+                total
+            })
+        });
+    }
+}
+
+criterion_group!(benches, bench, live_cycle, mca_step);
 criterion_main!(benches);
