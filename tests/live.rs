@@ -376,6 +376,8 @@ fn a_recorded_live_run_holds_the_cues_and_the_counts() {
         path::CUES_AIRCRAFT_ATTITUDE,
         path::CUES_TILT,
         path::CUES_POSE_ARRIVED,
+        path::CUES_PERCEIVED_AIRCRAFT,
+        path::CUES_PERCEIVED_PLATFORM,
     ] {
         assert!(summary.entities.contains_key(entity), "{entity} missing");
     }

@@ -317,6 +317,29 @@ pub fn perceive(
     period_s: f64,
     settings: &VestibularSettings,
 ) -> Result<Option<PerceptionMetrics>, PerceptionError> {
+    match percepts(trace, actual, period_s, settings)? {
+        Some(p) => compare(&p.aircraft, &p.platform, settings).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// What the pilot perceives in the aircraft and on the platform, cycle by cycle from cycle 1
+/// (the delivered motion is a central difference).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Percepts {
+    /// In the aircraft, through the vestibular model.
+    pub aircraft: Vec<Perceived>,
+    /// On the platform.
+    pub platform: Vec<Perceived>,
+}
+
+/// The percepts of [`perceive`], `None` for fewer than three cycles.
+pub fn percepts(
+    trace: &CueTrace,
+    actual: &[Pose],
+    period_s: f64,
+    settings: &VestibularSettings,
+) -> Result<Option<Percepts>, PerceptionError> {
     let n = trace.samples.len().min(actual.len());
     let got = delivered(&actual[..n], period_s);
     if got.is_empty() {
@@ -340,7 +363,7 @@ pub fn perceive(
         .iter()
         .map(|(f, w)| pilot_on_platform.step(*f, *w))
         .collect();
-    compare(&aircraft, &platform, settings).map(Some)
+    Ok(Some(Percepts { aircraft, platform }))
 }
 
 #[cfg(test)]

@@ -7,16 +7,19 @@ use rerun::{RecordingStream, TimeColumn};
 
 use super::schema as path;
 use super::RecordingError;
-use crate::live::cues::{delivered, CueTrace};
+use crate::cueing::perception::VestibularSettings;
+use crate::live::cues::{delivered, percepts, CueTrace};
 use crate::pose::Pose;
 
-/// Logs `trace` and the cues delivered by the `actual` poses of the same cycles, and `counts`
-/// (what the gate and the feed counted) as an event at the last cycle.
+/// Logs `trace`, the cues delivered by the `actual` poses of the same cycles, what the pilot
+/// perceives of both through `perception`, and `counts` (what the gate and the feed counted)
+/// as an event at the last cycle.
 pub fn log(
     rec: &RecordingStream,
     trace: &CueTrace,
     actual: &[Pose],
     period_s: f64,
+    perception: &VestibularSettings,
     counts: &str,
 ) -> Result<(), RecordingError> {
     let n = trace.samples.len().min(actual.len());
@@ -78,5 +81,14 @@ pub fn log(
         3,
         got.iter().flat_map(|(_, w)| *w).collect(),
     )?;
+    if let Some(p) = percepts(trace, &actual[..n], period_s, perception)? {
+        for (entity, series) in [
+            (path::CUES_PERCEIVED_AIRCRAFT, &p.aircraft),
+            (path::CUES_PERCEIVED_PLATFORM, &p.platform),
+        ] {
+            let values = series.iter().flat_map(|x| x.channels()).collect();
+            send(entity, 1..1 + series.len(), 6, values)?;
+        }
+    }
     Ok(())
 }

@@ -72,6 +72,10 @@ pub enum RecordingError {
     /// The path given to read is not a regular file (a FIFO, a directory).
     #[error(transparent)]
     NotRegular(#[from] crate::input::NotRegularFile),
+    /// The perception model refused the run's cues (its settings are checked before any run,
+    /// so this names a trace that is not finite).
+    #[error("the percepts of the run's cues")]
+    Perception(#[from] crate::cueing::perception::PerceptionError),
     /// A viewer URL is malformed.
     #[error("--connect: {0}")]
     Url(String),

@@ -131,6 +131,12 @@ pub const CUES_TILT: &str = "cues/washout_tilt";
 /// (`Scalars`, 6, m and rad).
 pub const CUES_POSE_ARRIVED: &str = "cues/pose_arrived";
 
+/// What the pilot perceives in the aircraft and on the platform (`[perception]`), fx, fy, fz
+/// (m/s^2) and p, q, r (rad/s) in head axes (`Scalars`, 6 each), from cycle 1.
+pub const CUES_PERCEIVED_AIRCRAFT: &str = "cues/perceived/aircraft";
+/// See [`CUES_PERCEIVED_AIRCRAFT`].
+pub const CUES_PERCEIVED_PLATFORM: &str = "cues/perceived/platform";
+
 /// The OMCT's results table (static `TextDocument`, Markdown).
 pub const OMCT_SUMMARY: &str = "omct/summary";
 
@@ -264,6 +270,18 @@ pub const TABLE: &[SchemaEntry] = &[
     e(CUES_AIRCRAFT_ATTITUDE, "Scalars x3", "live runs", "rad"),
     e(CUES_TILT, "Scalars x2", "live runs", "rad"),
     e(CUES_POSE_ARRIVED, "Scalars x6", "live runs", "m, rad"),
+    e(
+        CUES_PERCEIVED_AIRCRAFT,
+        "Scalars x6",
+        "live runs",
+        "m/s^2, rad/s",
+    ),
+    e(
+        CUES_PERCEIVED_PLATFORM,
+        "Scalars x6",
+        "live runs",
+        "m/s^2, rad/s",
+    ),
     e(EVENTS_SWITCHES, "TextLog", "event", "-"),
     e(EVENTS_FALLBACKS, "TextLog", "event", "-"),
     e(EVENTS_FAULTS, "TextLog", "event", "-"),

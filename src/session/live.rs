@@ -220,6 +220,7 @@ pub fn live_from(
                     &feed.trace,
                     &delivered.borrow().poses,
                     period_s,
+                    &perception,
                     &counts,
                 )
             };
