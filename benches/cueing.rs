@@ -76,6 +76,7 @@ fn live_cycle(c: &mut Criterion) {
             period_s: cfg.run.control_period_s,
             window_points: cfg.controller.window_points,
             deadline: sp120::mca::Deadline::Counted,
+            max_slider_acceleration_m_s2: cfg.supervisor.max_acceleration_m_s2,
         };
         let (feed, plan) = LiveFeed::start(
             setup,
@@ -138,6 +139,7 @@ fn mca_step(c: &mut Criterion) {
         stroke_margin_m: cfg.live.stroke_margin_m,
         gap_margin_m: cfg.live.gap_margin_m,
         min_link_clearance_m: cfg.live.min_link_clearance_m,
+        max_slider_acceleration_m_s2: cfg.supervisor.max_acceleration_m_s2,
     };
     for (label, kind) in [
         ("classical washout step", CueingKind::Classical),

@@ -434,6 +434,7 @@ fn motion_source(config: &Config, platform: &Platform) -> Result<Source, Scenari
                     &config.perception,
                     &m.flight_csv,
                     platform,
+                    config.supervisor.max_acceleration_m_s2,
                 )?),
                 None,
             )

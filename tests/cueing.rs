@@ -315,6 +315,7 @@ fn a_washout_too_strong_for_the_workspace_is_scaled_back_smoothly_and_never_past
         &s.config.perception,
         &s.config.motion.flight_csv,
         &s.platform,
+        s.config.supervisor.max_acceleration_m_s2,
     )
     .unwrap();
     let least = m.workspace_scale.iter().copied().fold(1.0, f64::min);

@@ -219,6 +219,7 @@ fn the_pose_and_flight_log_readers_never_panic() {
         stroke_margin_m: limits.stroke_margin_m,
         gap_margin_m: limits.gap_margin_m,
         min_link_clearance_m: limits.min_link_clearance_m,
+        max_slider_acceleration_m_s2: config.supervisor.max_acceleration_m_s2,
     };
     campaign("flight CSV", head.as_bytes(), |b| {
         if let Ok(log) = sp120::motion::FlightLog::parse(&text(b), "x.csv") {

@@ -44,6 +44,12 @@ pub struct MpcSettings {
     pub acceleration_weight: [f64; 6],
     /// The share of each slider's velocity rating (URDF `velocity`) the plan may use.
     pub slider_velocity_share: f64,
+    /// The share of the supervisor's setpoint acceleration limit the plan may use.
+    pub slider_acceleration_share: f64,
+    /// Most rate of change of a slider's planned acceleration from one period to the next
+    /// (m/s^3): the ECAM fits cams to the plan, and a step in its acceleration is a step it
+    /// cannot follow.
+    pub slider_jerk_m_s3: f64,
     /// Penalty on the slack that keeps the problem feasible when the current state already
     /// violates a linearised bound: per metre (or m/s) of slack, linear and squared.
     pub slack_weight: f64,
@@ -62,11 +68,13 @@ impl Default for MpcSettings {
         Self {
             horizon_steps: 10,
             step_s: 0.1,
-            perceived_weight: [1.0, 1.0, 1.0, 100.0, 100.0, 100.0],
+            perceived_weight: [0.1, 0.1, 0.1, 10.0, 10.0, 10.0],
             position_weight: [20.0, 20.0, 20.0, 5.0, 5.0, 5.0],
             velocity_weight: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
             acceleration_weight: [0.01, 0.01, 0.01, 0.01, 0.01, 0.01],
             slider_velocity_share: 0.8,
+            slider_acceleration_share: 0.5,
+            slider_jerk_m_s3: 200.0,
             slack_weight: 1.0e4,
             max_iterations: 50,
             time_budget_s: 0.005,
@@ -118,6 +126,18 @@ impl MpcSettings {
             return Err(invalid(
                 "cueing.mpc.slider_velocity_share",
                 &format!("{} is not in (0, 1]", self.slider_velocity_share),
+            ));
+        }
+        if !(self.slider_acceleration_share > 0.0 && self.slider_acceleration_share <= 1.0) {
+            return Err(invalid(
+                "cueing.mpc.slider_acceleration_share",
+                &format!("{} is not in (0, 1]", self.slider_acceleration_share),
+            ));
+        }
+        if !(self.slider_jerk_m_s3 > 0.0 && self.slider_jerk_m_s3 <= 1e5) {
+            return Err(invalid(
+                "cueing.mpc.slider_jerk_m_s3",
+                &format!("{} is not in (0, 1e5] m/s^3", self.slider_jerk_m_s3),
             ));
         }
         positive("cueing.mpc.slack_weight", self.slack_weight, false)?;

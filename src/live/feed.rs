@@ -108,6 +108,8 @@ pub struct FeedSetup<'a> {
     pub window_points: usize,
     /// Whether the MPC's time budget is a deadline (a paced run) or only counted.
     pub deadline: Deadline,
+    /// The supervisor's setpoint acceleration limit (m/s^2), which the MPC plans within.
+    pub max_slider_acceleration_m_s2: f64,
 }
 
 /// The feed: a [`PlanFeed`] for [`crate::run::run_fed_loop`].
@@ -162,6 +164,7 @@ impl LiveFeed {
             period_s,
             window_points,
             deadline,
+            max_slider_acceleration_m_s2,
         } = setup;
         settings.validate()?;
         let mut gate = Gate::new(settings.gate());
@@ -195,6 +198,7 @@ impl LiveFeed {
                 stroke_margin_m: settings.stroke_margin_m,
                 gap_margin_m: settings.gap_margin_m,
                 min_link_clearance_m: settings.min_link_clearance_m,
+                max_slider_acceleration_m_s2,
             },
             deadline,
         })?;

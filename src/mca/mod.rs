@@ -30,6 +30,9 @@ pub struct Margins {
     pub gap_margin_m: f64,
     /// Every two links at least this far apart (m).
     pub min_link_clearance_m: f64,
+    /// The supervisor's setpoint acceleration limit (m/s^2, `supervisor.max_acceleration_m_s2`),
+    /// of which the MPC plans within `cueing.mpc.slider_acceleration_share`.
+    pub max_slider_acceleration_m_s2: f64,
 }
 
 impl Margins {
@@ -193,6 +196,7 @@ mod tests {
             stroke_margin_m: c.live.stroke_margin_m,
             gap_margin_m: c.live.gap_margin_m,
             min_link_clearance_m: c.live.min_link_clearance_m,
+            max_slider_acceleration_m_s2: c.supervisor.max_acceleration_m_s2,
         }
     }
 
@@ -336,19 +340,31 @@ mod tests {
 
     #[test]
     fn a_sustained_surge_is_rendered_by_tilt_and_the_platform_returns_home() {
-        let (c, p) = setup(CueingKind::Mpc);
-        let mut m = mca(&c, &p);
         let surge = |t: f64| AircraftState {
             specific_force_frd_m_s2: [if t > 1.0 { 2.0 } else { 0.0 }, 0.0, -G],
             ..level(t)
         };
-        let cues = run(&mut m, 2000, surge);
-        let last = cues.last().unwrap().pose_offset;
-        // Gravity along the tilted cockpit's x axis supplies the surge: pitch down for +fx.
-        assert!(last[4] < -0.1 && last[4] > -0.3, "pitch {}", last[4]);
-        assert!(last[0].abs() < 0.05, "x {}", last[0]);
-        let r = m.report().unwrap();
-        assert_eq!(r.fallbacks, 0, "{r:?}");
+        let mut pitches = Vec::new();
+        for scale in [1.0, 10.0] {
+            let (mut c, p) = setup(CueingKind::Mpc);
+            c.cueing.mpc.perceived_weight = c.cueing.mpc.perceived_weight.map(|w| w * scale);
+            let mut m = mca(&c, &p);
+            let cues = run(&mut m, 2000, surge);
+            let last = cues.last().unwrap().pose_offset;
+            // Gravity along the tilted cockpit's x axis supplies the surge: pitch down for
+            // +fx, never past the tilt that would give all of it, asin(2 / g).
+            assert!(
+                last[4] < -0.02 && last[4] > -(2.0 / G).asin(),
+                "pitch {}",
+                last[4]
+            );
+            assert!(last[0].abs() < 0.05, "x {}", last[0]);
+            let r = m.report().unwrap();
+            assert_eq!(r.fallbacks, 0, "{r:?}");
+            pitches.push(last[4]);
+        }
+        // More weight on what is felt buys more of the surge, by tilting further.
+        assert!(pitches[1] < pitches[0], "{pitches:?}");
     }
 
     #[test]

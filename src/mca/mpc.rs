@@ -36,6 +36,8 @@ pub struct Mpc {
     period_s: f64,
     washout: Washout,
     x: DVector<f64>,
+    /// The pose accelerations applied last period.
+    last_u: [f64; 6],
     qp: Qp,
     report: MpcReport,
     solve_times_s: Vec<f64>,
@@ -49,7 +51,13 @@ struct Workspace {
     jp: Matrix6<f64>,
     /// The link clearance (m) and its gradient in s (zero when far).
     clearance: (f64, Vector6<f64>),
+    /// The sliders' accelerations at the present rates with no pose acceleration, `J' s'`
+    /// (m/s^2).
+    velocity_product: Vector6<f64>,
 }
+
+/// The time step of `J'`'s forward difference along the present rates (s).
+const RATE_STEP_S: f64 = 1e-3;
 
 impl Mpc {
     /// An MPC of `cueing.mpc` on the context's platform and period, planning inside its
@@ -63,14 +71,17 @@ impl Mpc {
         let rows = Rows {
             points: horizon.points(),
             per_point: 4 * AXES + pairs + 1,
+            acceleration_rows: 2 * AXES * (horizon.blocks + 1),
         };
         let n = horizon.variables();
         let point_rows = rows.points.len() * rows.per_point;
+        let bounds = point_rows + rows.acceleration_rows;
+        // The first slack covers positions (m), the second the rates (m/s, m/s^2).
         let slack_of_row = (0..rows.total())
             .map(|r| {
-                if r >= point_rows {
-                    n + (r - point_rows)
-                } else if (2 * AXES..4 * AXES).contains(&(r % rows.per_point)) {
+                if r >= bounds {
+                    n + (r - bounds)
+                } else if r >= point_rows || (2 * AXES..4 * AXES).contains(&(r % rows.per_point)) {
                     n + 1
                 } else {
                     n
@@ -87,6 +98,7 @@ impl Mpc {
             period_s: ctx.period_s,
             washout,
             x: DVector::zeros(NX),
+            last_u: [0.0; 6],
             qp,
             report: MpcReport::default(),
             solve_times_s: Vec::new(),
@@ -163,6 +175,7 @@ impl Mpc {
                 self.pull_towards(&target)
             }
         };
+        self.last_u = u;
         let u = DVector::from_column_slice(&u);
         let felt = &model.platform_x * &self.x + &model.platform_u * &u;
         self.x = &first.0 * &self.x + &first.1 * &u;
@@ -230,11 +243,19 @@ impl Mpc {
             let home = self.platform.cockpit.home.to_array();
             Pose::from_array(std::array::from_fn(|i| home[i] + d[i]))
         };
-        let ik = inverse_unchecked(&self.platform, &pose(s)).ok()?;
-        let jinv = InverseJacobian::new(&self.platform, &ik).ok()?.matrix;
-        let m = ik.pose.angles.rate_to_omega();
-        let mut map = Matrix6::identity();
-        map.view_mut((3, 3), (3, 3)).copy_from(&m);
+        let jacobian = |d: &[f64; 6]| -> Option<(InverseSolution, Matrix6<f64>)> {
+            let ik = inverse_unchecked(&self.platform, &pose(d)).ok()?;
+            let jinv = InverseJacobian::new(&self.platform, &ik).ok()?.matrix;
+            let mut map = Matrix6::identity();
+            map.view_mut((3, 3), (3, 3))
+                .copy_from(&ik.pose.angles.rate_to_omega());
+            Some((ik, jinv * map))
+        };
+        let (ik, jp) = jacobian(s)?;
+        let rates = Vector6::from_fn(|i, _| self.x[6 + i]);
+        let ahead: [f64; 6] = std::array::from_fn(|i| s[i] + RATE_STEP_S * rates[i]);
+        let (_, jp_ahead) = jacobian(&ahead)?;
+        let velocity_product = (jp_ahead - jp) * rates / RATE_STEP_S;
         let distance = |ik: &InverseSolution| link_clearance(&self.platform, ik).distance_m;
         let d0 = distance(&ik);
         let mut gradient = Vector6::zeros();
@@ -250,8 +271,9 @@ impl Mpc {
         }
         Some(Workspace {
             q0: ik.sliders_m,
-            jp: jinv * map,
+            jp,
             clearance: (d0, gradient),
+            velocity_product,
         })
     }
 
@@ -355,6 +377,38 @@ impl Mpc {
             }
             out.b[row] =
                 d0 - m.min_link_clearance_m + (grad.transpose() * (h.xbar[j].rows(0, 6) - s0))[0];
+        }
+        // Each block's slider accelerations, J u + J' s' (the second term known only now, so
+        // the first block's alone).
+        let limit = self.settings.slider_acceleration_share * m.max_slider_acceleration_m_s2;
+        let first = rows.points.len() * rows.per_point;
+        for block in 0..self.qp.horizon().blocks {
+            let r0 = first + 2 * AXES * block;
+            let now = if block == 0 {
+                ws.velocity_product
+            } else {
+                Vector6::zeros()
+            };
+            for i in 0..AXES {
+                for c in 0..NU {
+                    out.a[(r0 + i, NU * block + c)] = ws.jp[(i, c)];
+                    out.a[(r0 + AXES + i, NU * block + c)] = -ws.jp[(i, c)];
+                }
+                out.b[r0 + i] = limit - now[i];
+                out.b[r0 + AXES + i] = limit + now[i];
+            }
+        }
+        // The first block's change from the acceleration applied last period.
+        let r0 = first + 2 * AXES * self.qp.horizon().blocks;
+        let step = self.settings.slider_jerk_m_s3 * self.period_s;
+        let last = ws.jp * Vector6::from_column_slice(&self.last_u);
+        for i in 0..AXES {
+            for c in 0..NU {
+                out.a[(r0 + i, c)] = ws.jp[(i, c)];
+                out.a[(r0 + AXES + i, c)] = -ws.jp[(i, c)];
+            }
+            out.b[r0 + i] = last[i] + step;
+            out.b[r0 + AXES + i] = step - last[i];
         }
         for (r, &col) in self.qp.slack_of_row().iter().enumerate() {
             out.a[(r, col)] = -1.0;

@@ -106,12 +106,14 @@ pub struct Rows {
     pub points: Vec<usize>,
     /// Rows per point.
     pub per_point: usize,
+    /// Rows on the accelerations alone, after the points' (two per slider and block).
+    pub acceleration_rows: usize,
 }
 
 impl Rows {
-    /// All rows: the points', then the two slacks' bounds.
+    /// All rows: the points', the accelerations', then the two slacks' bounds.
     pub fn total(&self) -> usize {
-        self.points.len() * self.per_point + 2
+        self.points.len() * self.per_point + self.acceleration_rows + 2
     }
 }
 
@@ -361,6 +363,7 @@ mod tests {
         let rows = Rows {
             points: horizon.points(),
             per_point: 10,
+            acceleration_rows: 0,
         };
         let m = rows.total();
         let slack_of_row: Vec<usize> = (0..m)

@@ -216,13 +216,15 @@ impl FlightMotion {
     /// Runs the washout over `log` and places its poses about the platform's home, each
     /// offset scaled down as far as the workspace needs (strokes, gaps, link clearance, with
     /// the margins of `limits`), that scale smoothed so that it never rises above what a pose
-    /// needs: a window minimum, then a window mean, of the same one-second width.
+    /// needs: a window minimum, then a window mean, of the same one-second width. The MPC plans
+    /// within `max_slider_acceleration_m_s2` (the supervisor's limit) too.
     pub fn new(
         log: &FlightLog,
         settings: &CueingSettings,
         perception: &VestibularSettings,
         limits: &FlightCsvSettings,
         platform: &Platform,
+        max_slider_acceleration_m_s2: f64,
     ) -> Result<Self, MotionError> {
         let home = platform.cockpit.home;
         if !admissible(platform, &home, limits) {
@@ -235,6 +237,7 @@ impl FlightMotion {
             stroke_margin_m: limits.stroke_margin_m,
             gap_margin_m: limits.gap_margin_m,
             min_link_clearance_m: limits.min_link_clearance_m,
+            max_slider_acceleration_m_s2,
         };
         let cues = log.cues(settings, perception, platform, margins)?;
         let h = home.to_array();

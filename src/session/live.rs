@@ -152,6 +152,7 @@ pub fn live_from(
         live: &config.live,
         period_s,
         window_points: config.controller.window_points,
+        max_slider_acceleration_m_s2: config.supervisor.max_acceleration_m_s2,
         deadline: if options.realtime {
             Deadline::Enforced
         } else {
