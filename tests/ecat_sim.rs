@@ -12,6 +12,15 @@ use sp120::platform::Platform;
 
 mod common;
 
+/// The bus tests time their frames against a 20 ms PDU timeout; two at once on the two cores
+/// of a loaded machine (CI runs every test binary's tests in parallel) have missed it, so they
+/// run one at a time.
+fn one_bus_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static BUS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    BUS.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 fn chain(tweak: impl Fn(usize, &mut EscConfig)) -> Arc<Mutex<Chain>> {
     common::sim_chain(tweak)
 }
@@ -22,6 +31,7 @@ fn link(chain: &Arc<Mutex<Chain>>) -> Link {
 
 #[test]
 fn a_scan_lists_the_six_emulated_drives_with_their_identities_in_pre_op() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, _| {});
     let list = scan(&link(&c), Duration::from_secs(5)).expect("scan");
     assert_eq!(list.len(), 6, "{list:?}");
@@ -118,6 +128,7 @@ fn ethercat(c: &Arc<Mutex<Chain>>) -> BackendChoice {
 
 #[test]
 fn the_sinusoid_runs_over_the_emulated_bus_as_on_the_emulated_drives() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, _| {});
     let bus = run(10.0, ethercat(&c)).expect("run over the emulated bus");
     let direct = run(
@@ -159,6 +170,7 @@ fn error_text(e: &SessionError) -> String {
 
 #[test]
 fn a_link_that_goes_down_mid_run_stops_the_run_by_the_watchdog_within_three_cycles() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, _| {});
     let mut down_at = None;
     let mut at = At {
@@ -183,6 +195,7 @@ fn a_link_that_goes_down_mid_run_stops_the_run_by_the_watchdog_within_three_cycl
 
 #[test]
 fn lost_frames_are_counted_as_stale_feedback_and_the_run_goes_on() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, _| {});
     let mut at = At {
         chain: c.clone(),
@@ -205,6 +218,7 @@ fn lost_frames_are_counted_as_stale_feedback_and_the_run_goes_on() {
 
 #[test]
 fn a_working_counter_short_by_one_drive_marks_the_feedback_stale() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, _| {});
     let mut at = At {
         chain: c.clone(),
@@ -241,6 +255,7 @@ fn over_current_on_axis_4_mid_run(c: &Arc<Mutex<Chain>>) -> Box<sp120::superviso
 
 #[test]
 fn a_drive_fault_mid_run_quick_stops_every_axis() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, _| {});
     let trip = over_current_on_axis_4_mid_run(&c);
     assert_eq!(
@@ -269,6 +284,7 @@ fn a_drive_fault_mid_run_quick_stops_every_axis() {
 
 #[test]
 fn a_drive_that_refuses_safe_op_or_op_is_named_with_its_al_status_code() {
+    let _bus = one_bus_at_a_time();
     for (which, code, says) in [
         (0u8, 0x001Eu16, "PRE-OP -> SAFE-OP"),
         (1, 0x001A, "SAFE-OP -> OP"),
@@ -298,6 +314,7 @@ fn a_drive_that_refuses_safe_op_or_op_is_named_with_its_al_status_code() {
 
 #[test]
 fn a_mapping_the_drive_refuses_names_the_object_it_lacks() {
+    let _bus = one_bus_at_a_time();
     // A drive without 0x60FD digital inputs, which the shipped description maps.
     let c = chain(|i, e| e.digital_inputs = i != 4);
     let e = run(2.0, ethercat(&c)).expect_err("bring-up fails");
@@ -316,6 +333,7 @@ fn a_mapping_the_drive_refuses_names_the_object_it_lacks() {
 
 #[test]
 fn a_wrong_identity_is_named_with_what_the_bus_holds() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, _| {});
     let mut d = DriveDescription::shipped().unwrap();
     d.drive[0].vendor_id = 0x0000_0002;
@@ -336,6 +354,7 @@ fn a_wrong_identity_is_named_with_what_the_bus_holds() {
 
 #[test]
 fn a_drive_that_silently_shortens_the_mapping_is_caught_by_reading_it_back() {
+    let _bus = one_bus_at_a_time();
     // No 0x60FD, and the mapping write is taken without an abort, the entry dropped.
     let c = chain(|i, e| {
         if i == 1 {
@@ -353,6 +372,7 @@ fn a_drive_that_silently_shortens_the_mapping_is_caught_by_reading_it_back() {
 
 #[test]
 fn a_description_that_reads_an_impossible_pose_is_refused_before_any_drive_has_torque() {
+    let _bus = one_bus_at_a_time();
     // The drives rest at home; the description's zero offset for slider 2 is off so that it
     // reads 25 um from slider 1 (what an independent simulator's counts gave).
     let c = chain(|_, _| {});
@@ -395,6 +415,7 @@ fn a_description_that_reads_an_impossible_pose_is_refused_before_any_drive_has_t
 
 #[test]
 fn inputs_that_never_come_from_every_drive_are_not_read_as_positions() {
+    let _bus = one_bus_at_a_time();
     // Drive 3 never takes part in the process data: no exchange's working counter matches.
     let c = chain(|_, _| {});
     c.lock()
@@ -414,6 +435,7 @@ fn inputs_that_never_come_from_every_drive_are_not_read_as_positions() {
 
 #[test]
 fn a_drive_that_ignores_the_quick_stop_is_disabled_then_switched_off_and_the_error_says_so() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, _| {});
     c.lock()
         .unwrap()
@@ -448,6 +470,7 @@ fn a_drive_that_ignores_the_quick_stop_is_disabled_then_switched_off_and_the_err
 
 #[test]
 fn late_frames_within_the_pdu_timeout_are_taken_and_later_ones_are_stale() {
+    let _bus = one_bus_at_a_time();
     // Held 4 ms for ten cycles (the PDU timeout is 20 ms), then 25 ms for one.
     let hold = |ms: u64, cycles: std::ops::Range<usize>| {
         let c = chain(|_, _| {});
@@ -484,6 +507,7 @@ fn late_frames_within_the_pdu_timeout_are_taken_and_later_ones_are_stale() {
 
 #[test]
 fn drives_that_latch_inputs_a_cycle_early_need_the_ecam_to_predict_over_that_cycle() {
+    let _bus = one_bus_at_a_time();
     // Inputs latched before the frame's outputs apply, as SYNC0-synchronised drives do: the
     // feedback is one period older than on every other backend.
     let latched = || {
@@ -535,6 +559,7 @@ fn drives_that_latch_inputs_a_cycle_early_need_the_ecam_to_predict_over_that_cyc
 
 #[test]
 fn stale_feedback_is_predicted_over_and_does_not_shake_the_ecam() {
+    let _bus = one_bus_at_a_time();
     // Two exchanges in a row reach no drive (working counter 0): the ECAM sees the last fresh
     // positions twice. Read as this cycle's, they made its index misread the master: at
     // cycle 180 the setpoints passed 20 m/s^2 (a trip), at 300 they reached 19.4, against the
@@ -560,6 +585,7 @@ fn stale_feedback_is_predicted_over_and_does_not_shake_the_ecam() {
 
 #[test]
 fn drives_without_distributed_clocks_come_up_and_run_on_the_host_clock() {
+    let _bus = one_bus_at_a_time();
     let c = chain(|_, e| e.dc = false);
     let r = run(2.0, ethercat(&c)).expect("a bus without DC runs");
     let sup = r.supervisor.unwrap();
