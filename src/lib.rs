@@ -68,6 +68,7 @@ pub mod mca;
 pub mod motion;
 pub mod motion_tests;
 pub mod omct;
+pub mod outdir;
 pub mod par;
 pub mod plan;
 pub mod plant;

@@ -11,6 +11,7 @@ use super::spec::{SpecError, Study, StudySpec};
 use super::table::value_cell;
 use super::StudyError;
 use crate::controller::ControllerKind;
+use crate::outdir::{fnv1a, json_differences, FNV1A_BASIS};
 
 /// One record as the manifest keeps it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,14 +39,6 @@ pub(crate) struct Manifest {
     pub shards: Option<Vec<String>>,
 }
 
-/// FNV-1a, 64 bits: a change detector, not a defence against a forger.
-fn fnv1a(bytes: impl IntoIterator<Item = u8>, mut hash: u64) -> u64 {
-    for b in bytes {
-        hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-    }
-    hash
-}
-
 fn digest(x: &Path, y: &Path) -> Result<String, StudyError> {
     let read = |p: &Path| {
         std::fs::read(p).map_err(|source| StudyError::Io {
@@ -54,7 +47,7 @@ fn digest(x: &Path, y: &Path) -> Result<String, StudyError> {
             source,
         })
     };
-    let hash = fnv1a(read(x)?, 0xcbf2_9ce4_8422_2325);
+    let hash = fnv1a(read(x)?, FNV1A_BASIS);
     Ok(format!("{:016x}", fnv1a(read(y)?, fnv1a([0xff], hash))))
 }
 
@@ -244,7 +237,7 @@ impl Manifest {
             }
         }
         let mut config = Vec::new();
-        diff_values("", &self.base_config, &given.base_config, &mut config);
+        json_differences("", &self.base_config, &given.base_config, &mut config);
         let shown = config.len().min(5);
         out.extend(
             config
@@ -258,66 +251,5 @@ impl Manifest {
             out.push("[scoring] differs".into());
         }
         out
-    }
-}
-
-/// Dotted keys where two JSON values differ; two strings naming the same existing file are
-/// the same (a spec given by another relative path resolves to other spellings).
-fn diff_values(at: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
-    use serde_json::Value;
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => {
-            for key in x.keys().chain(y.keys().filter(|k| !x.contains_key(*k))) {
-                let path = if at.is_empty() {
-                    key.clone()
-                } else {
-                    format!("{at}.{key}")
-                };
-                diff_values(
-                    &path,
-                    x.get(key).unwrap_or(&Value::Null),
-                    y.get(key).unwrap_or(&Value::Null),
-                    out,
-                );
-            }
-        }
-        (Value::String(x), Value::String(y)) if x != y => {
-            let same_file = match (std::fs::canonicalize(x), std::fs::canonicalize(y)) {
-                (Ok(p), Ok(q)) => p == q,
-                _ => false,
-            };
-            if !same_file {
-                out.push(format!("`{at}` is {a} here, {b} given"));
-            }
-        }
-        _ if a != b => out.push(format!("`{at}` is {a} here, {b} given")),
-        _ => {}
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn fnv1a_matches_its_published_test_vectors() {
-        // From the FNV reference (Fowler, Noll, Vo): "" and "a" with the 64-bit offset basis.
-        assert_eq!(fnv1a(*b"", 0xcbf2_9ce4_8422_2325), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a(*b"a", 0xcbf2_9ce4_8422_2325), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(
-            fnv1a(*b"foobar", 0xcbf2_9ce4_8422_2325),
-            0x8594_4171_f739_67e8
-        );
-    }
-
-    #[test]
-    fn a_differing_key_is_named_by_its_dotted_path() {
-        let a =
-            serde_json::json!({"servo": {"force_limit_n": 700.0, "kp": 1.0}, "run": {"name": "x"}});
-        let b =
-            serde_json::json!({"servo": {"force_limit_n": 800.0, "kp": 1.0}, "run": {"name": "x"}});
-        let mut out = Vec::new();
-        diff_values("", &a, &b, &mut out);
-        assert_eq!(out, ["`servo.force_limit_n` is 700.0 here, 800.0 given"]);
     }
 }

@@ -5,10 +5,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::lock::DirLock;
 use super::manifest::Manifest;
 use super::rows::{self, Checked};
 use super::StudyError;
+use crate::outdir::DirLock;
 
 /// One part's manifest and checked rows.
 struct Part {

@@ -6,7 +6,6 @@
 //! the study run on it): not on `jobs`, the order, the shard or a resume. A shard holds whole
 //! cells.
 
-mod lock;
 mod manifest;
 mod merge;
 mod outdir;
@@ -142,17 +141,17 @@ pub enum StudyError {
     },
 }
 
-/// What to do with an output directory that already holds something.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum OutMode {
-    /// Refuse a directory that is not empty.
-    #[default]
-    Fresh,
-    /// Continue the same study: refuse another's, rerun rows that are bad or failed.
-    Resume,
-    /// Replace whatever study the directory holds.
-    Force,
+impl From<crate::outdir::OutDirError> for StudyError {
+    fn from(e: crate::outdir::OutDirError) -> Self {
+        use crate::outdir::OutDirError;
+        match e {
+            OutDirError::Io { what, path, source } => Self::Io { what, path, source },
+            OutDirError::Locked { path, pid } => Self::Locked { path, pid },
+        }
+    }
 }
+
+pub use crate::outdir::OutMode;
 
 /// How to run a study.
 #[derive(Debug, Clone)]
@@ -289,7 +288,7 @@ impl Study {
             move |source| StudyError::Io { what, path, source }
         };
         std::fs::create_dir_all(&options.out).map_err(io("creating", &options.out))?;
-        let _writing = lock::DirLock::exclusive(&options.out)?;
+        let _writing = crate::outdir::DirLock::exclusive(&options.out)?;
         let points = self.shard_points(options.shard);
         // Consecutive points of one record and one set of axis values share their scenario;
         // a cell runs when any of its points is still to do.

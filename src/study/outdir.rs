@@ -5,7 +5,6 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use super::lock::LOCK_FILE;
 use super::manifest::Manifest;
 use super::points::{Layout, Shard};
 use super::rows::{self, Checked};
@@ -27,40 +26,9 @@ fn is_study_output(name: &str) -> bool {
     ) || name.ends_with(".png")
 }
 
-fn io(what: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> StudyError {
-    let path = path.to_path_buf();
-    move |source| StudyError::Io { what, path, source }
-}
-
-/// The names in `dir` but its lock, sorted.
-fn entries(dir: &Path) -> Result<Vec<String>, StudyError> {
-    let mut names = Vec::new();
-    for entry in std::fs::read_dir(dir).map_err(io("listing", dir))? {
-        let name = entry
-            .map_err(io("listing", dir))?
-            .file_name()
-            .to_string_lossy()
-            .into_owned();
-        if name != LOCK_FILE {
-            names.push(name);
-        }
-    }
-    names.sort();
-    Ok(names)
-}
-
 /// Removes what a study wrote into `dir`, and nothing else.
 fn clear(dir: &Path, names: &[String]) -> Result<(), StudyError> {
-    for name in names.iter().filter(|n| is_study_output(n)) {
-        let path = dir.join(name);
-        let removed = if path.is_dir() {
-            std::fs::remove_dir_all(&path)
-        } else {
-            std::fs::remove_file(&path)
-        };
-        removed.map_err(io("removing", &path))?;
-    }
-    Ok(())
+    Ok(crate::outdir::clear(dir, names, is_study_output)?)
 }
 
 /// Makes `out` ready for `study` (its `shard`) in `mode`, and writes the manifest and the
@@ -71,7 +39,7 @@ pub(super) fn prepare(
     mode: OutMode,
     shard: Option<Shard>,
 ) -> Result<Prepared, StudyError> {
-    let names = entries(out)?;
+    let names = crate::outdir::entries(out)?;
     let given = Manifest::of(study, shard)?;
     let csv = out.join("runs.csv");
     let header = super::header(&study.axes);

@@ -6,12 +6,12 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::lock::DirLock;
 use super::manifest::Manifest;
 use super::points::Layout;
 use super::report::{Reader, Run};
 use super::table::split;
 use super::StudyError;
+use crate::outdir::DirLock;
 
 /// Why a row is not one of the study's.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -7,6 +7,8 @@ use std::collections::BTreeMap;
 
 use super::{error_chain, Point, PointRun};
 use crate::fidelity::Fidelity;
+use crate::outdir::quote;
+pub(super) use crate::outdir::split;
 use crate::session::SessionError;
 
 /// The metric columns after the point's own (`point`, `record`, `controller`, the axes).
@@ -252,41 +254,6 @@ pub(super) fn value_cell(v: &toml::Value) -> String {
         toml::Value::String(s) => quote(s),
         other => quote(&other.to_string()),
     }
-}
-
-/// A CSV cell, quoted when it holds a comma, a quote or a line break.
-fn quote(text: &str) -> String {
-    let one_line = text.replace(['\n', '\r'], " ");
-    if one_line.contains([',', '"']) {
-        format!("\"{}\"", one_line.replace('"', "\"\""))
-    } else {
-        one_line
-    }
-}
-
-/// CSV cells, with the quoting [`quote`] writes.
-pub(super) fn split(line: &str) -> Vec<String> {
-    let mut cells = vec![String::new()];
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                chars.next();
-                if let Some(s) = cells.last_mut() {
-                    s.push('"');
-                }
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => cells.push(String::new()),
-            (c, _) => {
-                if let Some(s) = cells.last_mut() {
-                    s.push(c);
-                }
-            }
-        }
-    }
-    cells
 }
 
 #[cfg(test)]
