@@ -86,3 +86,4 @@ pub mod settings;
 pub mod signal;
 pub mod study;
 pub mod supervisor;
+pub mod tune;

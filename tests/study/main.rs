@@ -10,6 +10,7 @@ mod committed;
 mod hostile;
 mod integrity;
 mod report;
+mod tune;
 
 pub(crate) fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("sp120-study-{name}-{}", std::process::id()));

@@ -14,6 +14,7 @@ mod robust;
 mod run;
 mod signal;
 mod study;
+mod tune;
 
 use clap::{Parser, Subcommand};
 
@@ -52,6 +53,8 @@ enum Command {
     Drives(drives::DrivesArgs),
     /// Studies: records x controllers x configuration axes, on all cores.
     Study(study::StudyArgs),
+    /// Tune a cueing preset by CMA-ES on training flights, scored on held-out ones.
+    Tune(tune::TuneArgs),
     /// Print the resolved configuration (defaults, scenario, --config, --set) as TOML.
     Config(config::ConfigArgs),
     /// Serve an .rrd recording (gRPC + web viewer) for remote viewing and print the URL.
@@ -93,6 +96,7 @@ fn main() -> std::process::ExitCode {
         Command::View(args) => record::run_view(&args),
         Command::Config(args) => config::run(&args),
         Command::Study(args) => study::run(&args),
+        Command::Tune(args) => tune::run(&args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
