@@ -223,7 +223,7 @@ pub(super) fn write_convergence(out: &Path, rows: &[Evaluation]) -> Result<(), T
             rows.len()
         ),
         "generation (0: the base preset)",
-        "objective [perceived RMS error / still platform's]",
+        "objective [perceived RMS error / max(still platform's, threshold)]",
     )
     .series(Series::line("best so far", so_far))
     .series(Series::points("generation's best", best))
