@@ -306,3 +306,24 @@ fn the_search_finds_a_shifted_sphere_minimum_in_three_dimensions() {
         search.ask(&history[..5]).unwrap()
     );
 }
+
+#[test]
+fn the_shipped_tuned_preset_scores_on_the_held_out_flight_what_its_header_says() {
+    // assets/tune/classical.toml with the tuned preset as its base: the README's held-out row.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = scratch("tune-shipped");
+    let text = std::fs::read_to_string(root.join("assets/tune/classical.toml")).unwrap();
+    let tuned = root.join("assets/cueing/classical-tuned.toml");
+    let text = text.replace(
+        "base = \"classical\"",
+        &format!("base = \"{}\"", tuned.display()),
+    );
+    let tuning = Tuning::read(&spec(&dir, "shipped.toml", &text)).unwrap();
+    let flights: Vec<_> = tuning.held_out.iter().collect();
+    let start: Vec<f64> = tuning.params.iter().map(|p| p.start).collect();
+    let runs = tuning.evaluate(&[("tuned".into(), start)], &flights, 2, &|| {});
+    let all: Vec<_> = runs[0].iter().collect();
+    let j = sp120::tune::score::objective(&all, &tuning.spec.weights.array(), &tuning.thresholds);
+    assert_eq!(format!("{:.4}", j.unwrap()), "0.4893");
+    let _ = std::fs::remove_dir_all(&dir);
+}
