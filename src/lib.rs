@@ -83,5 +83,6 @@ pub mod servo;
 pub mod session;
 pub mod settings;
 pub mod signal;
+pub mod stats;
 pub mod study;
 pub mod supervisor;

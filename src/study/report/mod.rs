@@ -21,7 +21,6 @@ mod figures;
 mod paired;
 mod regime;
 mod runs;
-mod stats;
 mod summary;
 
 pub use summary::{across, summary};
@@ -203,7 +202,7 @@ fn cell_facts(cell: &Cell<'_>, pareto: &Option<String>) -> String {
                     .iter()
                     .filter_map(|r| f(r).and_then(|t| t.parse().ok()))
                     .collect();
-                (!v.is_empty()).then(|| format!("{c} {}", fmt(stats::median(&mut v))))
+                (!v.is_empty()).then(|| format!("{c} {}", fmt(crate::stats::median(&mut v))))
             })
             .collect()
     };

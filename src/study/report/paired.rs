@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 
 use super::runs::{Run, SCORES};
-use super::stats::{bootstrap_median_interval, mcnemar_exact_p, median, sign_test_p};
+use crate::stats::{bootstrap_median_interval, mcnemar_exact_p, median, sign_test_p};
 
 /// The comparators a controller is paired with, by name.
 pub(super) const COMPARATORS: [&str; 3] =

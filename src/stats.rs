@@ -1,5 +1,6 @@
-//! The paired tests of the study report: the exact sign test of wins against losses, the exact
-//! McNemar test of trips, and the seeded bootstrap interval of a median.
+//! The paired tests of the study report and the cueing comparison: the exact sign test of wins
+//! against losses, the exact McNemar test of trips, the median and the seeded bootstrap
+//! interval of a median.
 
 /// Two-sided exact binomial test of `k` successes in `n` trials at p = 1/2: the probability,
 /// under a fair coin, of an outcome at least as far from n/2 as `k` (the sum of the point
