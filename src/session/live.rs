@@ -92,6 +92,9 @@ pub struct LiveOutcome {
     pub trace: CueTrace,
     /// The cockpit's actual pose, per cycle.
     pub delivered: Vec<Pose>,
+    /// When the supervisor tripped: the live facts over the cycles that ran, so that a
+    /// comparison can show what the run delivered before it stopped.
+    pub facts_until_trip: Option<LiveFacts>,
 }
 
 struct Feed<'a>(&'a RefCell<LiveFeed>);
@@ -233,6 +236,10 @@ pub fn live_from(
         }
     };
     drop(all);
+    let facts_until_trip = match &run {
+        Err(SessionError::Tripped { .. }) => facts(&pacer).ok(),
+        _ => None,
+    };
     let report = run.and_then(|run| {
         Ok(LiveReport {
             run,
@@ -246,5 +253,6 @@ pub fn live_from(
         recording,
         trace,
         delivered,
+        facts_until_trip,
     })
 }
