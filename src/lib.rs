@@ -58,6 +58,7 @@ pub mod cia402;
 pub mod config;
 pub mod controller;
 pub mod cueing;
+pub mod cueing_compare;
 pub mod ecat_sim;
 pub mod fidelity;
 pub mod input;

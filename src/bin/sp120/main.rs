@@ -3,6 +3,7 @@
 mod common;
 mod compare;
 mod config;
+mod cueing_compare;
 mod drives;
 mod kin;
 mod live;
@@ -44,6 +45,9 @@ enum Command {
     MotionTests(motion_tests::MotionTestsArgs),
     /// Run every controller on one scenario: the paper's Table 3, the rate study, a report.
     Compare(compare::CompareArgs),
+    /// Cueing presets side by side on the same flights and in the OMCT: perceived error,
+    /// false cues, workspace, delay, trips, paired against the first; tables and figures.
+    CueingCompare(cueing_compare::CueingCompareArgs),
     /// Rerun a baseline's scenario; fail when an RMS attitude error rose past the tolerance.
     Regress(regress::RegressArgs),
     /// Robustness of one slider (Section 4.2): Tables 1-2 beside the paper, Figs. 10-11, Fig. 17.
@@ -84,6 +88,7 @@ fn main() -> std::process::ExitCode {
         Command::Omct(args) => omct::run(&args),
         Command::MotionTests(args) => motion_tests::run(&args),
         Command::Compare(args) => compare::run(&args),
+        Command::CueingCompare(args) => cueing_compare::run(&args),
         Command::Regress(args) => regress::run(&args),
         Command::Robust(args) => match robust::run(&args) {
             Ok(code) => return code,
