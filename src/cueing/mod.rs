@@ -119,10 +119,20 @@ impl Default for CueingSettings {
 
 /// The presets kept as `[cueing]` overlay files in `assets/cueing/`, each applied on top of
 /// the `classical` preset: what `sp120 tune` found, and the untuned MPC.
-const FILE_PRESETS: &[(&str, &str)] = &[("mpc", include_str!("../../assets/cueing/mpc.toml"))];
+const FILE_PRESETS: &[(&str, &str)] = &[
+    ("mpc", include_str!("../../assets/cueing/mpc.toml")),
+    (
+        "classical-tuned",
+        include_str!("../../assets/cueing/classical-tuned.toml"),
+    ),
+    (
+        "mpc-tuned",
+        include_str!("../../assets/cueing/mpc-tuned.toml"),
+    ),
+];
 
 /// The named presets.
-pub const PRESETS: &[&str] = &["classical", "gentle", "mpc"];
+pub const PRESETS: &[&str] = &["classical", "gentle", "mpc", "classical-tuned", "mpc-tuned"];
 
 impl CueingSettings {
     /// A named preset: `classical` (the default) or `gentle` (half the gains, slower washout,
