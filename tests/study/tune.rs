@@ -308,8 +308,8 @@ fn the_search_finds_a_shifted_sphere_minimum_in_three_dimensions() {
 }
 
 #[test]
-fn the_shipped_tuned_preset_scores_on_the_held_out_flight_what_its_header_says() {
-    // assets/tune/classical.toml with the tuned preset as its base: the README's held-out row.
+fn the_shipped_tuned_preset_scores_on_the_held_out_flights_what_its_header_says() {
+    // assets/tune/classical.toml with the tuned preset as its base: the README's held-out objective.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = scratch("tune-shipped");
     let text = std::fs::read_to_string(root.join("assets/tune/classical.toml")).unwrap();
@@ -324,6 +324,6 @@ fn the_shipped_tuned_preset_scores_on_the_held_out_flight_what_its_header_says()
     let runs = tuning.evaluate(&[("tuned".into(), start)], &flights, 2, &|| {});
     let all: Vec<_> = runs[0].iter().collect();
     let j = sp120::tune::score::objective(&all, &tuning.spec.weights.array(), &tuning.thresholds);
-    assert_eq!(format!("{:.4}", j.unwrap()), "0.4893");
+    assert_eq!(format!("{:.4}", j.unwrap()), "0.3714");
     let _ = std::fs::remove_dir_all(&dir);
 }
