@@ -51,6 +51,26 @@ pub fn within_margins(
         && interference::link_clearance(platform, &ik).distance_m >= min_link_clearance_m
 }
 
+/// The largest `s` in [0, 1] with `admits(s)`, to `tolerance`, given `admits(0)`: how far
+/// along a motion from home a pose may go and stay inside the workspace (the flight source's
+/// fit, the live limiter, the MPC's fallback). Bisection, so it assumes the admitted part is
+/// a segment from home; callers check the result where it may not be.
+pub fn largest_scale(admits: impl Fn(f64) -> bool, tolerance: f64) -> f64 {
+    if admits(1.0) {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while hi - lo > tolerance {
+        let mid = 0.5 * (lo + hi);
+        if admits(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// Numerical settings of the kinematics.
 #[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]

@@ -294,19 +294,7 @@ impl LiveFeed {
     /// itself is (checked when the feed starts).
     fn largest_scale(&self, offset: &Vector6<f64>, margins: [f64; 3]) -> f64 {
         let at = |s: f64| -> [f64; 6] { (Vector6::from(self.home) + offset * s).into() };
-        if self.admissible(&at(1.0), margins) {
-            return 1.0;
-        }
-        let (mut lo, mut hi) = (0.0, 1.0);
-        while hi - lo > 1e-3 {
-            let mid = 0.5 * (lo + hi);
-            if self.admissible(&at(mid), margins) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
+        crate::kinematics::largest_scale(|s| self.admissible(&at(s), margins), 1e-3)
     }
 
     /// One washout step on `a`, scaled into the workspace, with the derivatives of the last
@@ -325,9 +313,10 @@ impl LiveFeed {
         }
         // The MPC's cue already looks ahead and keeps the margins along its horizon: a lead
         // would only shave the poses it places on a bound while it slows down along it.
-        let lead = match self.mca {
-            Mca::Classical(_) => 2.0 * self.settings.workspace_attack_s,
-            Mca::Mpc(_) => 0.0,
+        let lead = if self.mca.plans_ahead() {
+            0.0
+        } else {
+            2.0 * self.settings.workspace_attack_s
         };
         let heading = offset + (offset - self.last_offset) * (lead / self.period_s);
         self.last_offset = offset;

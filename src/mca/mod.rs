@@ -165,6 +165,12 @@ impl Mca {
         }
     }
 
+    /// Whether the cue already keeps the workspace over a horizon of its own (the MPC), so that
+    /// a limiter behind it need not look where the cue is heading.
+    pub fn plans_ahead(&self) -> bool {
+        matches!(self, Self::Mpc(_))
+    }
+
     /// What the MPC did, `None` for the classical washout.
     pub fn report(&self) -> Option<MpcReport> {
         match self {

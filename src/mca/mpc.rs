@@ -193,19 +193,10 @@ impl Mpc {
     /// part is (home is checked when a feed starts).
     fn admissible_part(&self, offset: &[f64; 6]) -> [f64; 6] {
         let at = |l: f64| offset.map(|v| v * l);
-        if self.margins.admit(&self.platform, offset) {
-            return *offset;
-        }
-        let (mut lo, mut hi) = (0.0, 1.0);
-        while hi - lo > 1e-3 {
-            let mid = 0.5 * (lo + hi);
-            if self.margins.admit(&self.platform, &at(mid)) {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        at(lo)
+        at(crate::kinematics::largest_scale(
+            |l| self.margins.admit(&self.platform, &at(l)),
+            1e-3,
+        ))
     }
 
     /// The fallback's accelerations: critically damped towards `target`.

@@ -15,6 +15,7 @@ use super::{MotionError, MotionSource};
 use crate::cueing::perception::VestibularSettings;
 use crate::cueing::{AircraftState, Cue, CueingSettings};
 pub use crate::cueing::{MAX_ANGLE_RAD, MAX_RATE_RAD_S, MAX_SPECIFIC_FORCE_M_S2};
+use crate::kinematics::largest_scale;
 use crate::loads::CockpitMotion;
 use crate::mca::{Deadline, Margins, Mca, McaContext};
 use crate::platform::Platform;
@@ -246,7 +247,7 @@ impl FlightMotion {
         };
         let needed: Vec<f64> = cues
             .iter()
-            .map(|c| largest_scale(|s| admissible(platform, &at(c, s), limits)))
+            .map(|c| largest_scale(|s| admissible(platform, &at(c, s), limits), 1e-4))
             .collect();
         let half = ((WORKSPACE_SMOOTHING_S / log.period_s / 2.0).round() as usize).max(1);
         let window_min = sliding(&needed, half, |w| w.iter().copied().fold(1.0, f64::min));
@@ -280,23 +281,6 @@ fn sliding(v: &[f64], half: usize, f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
     (0..v.len())
         .map(|k| f(&v[k.saturating_sub(half)..(k + half + 1).min(v.len())]))
         .collect()
-}
-
-/// The largest `s` in [0, 1] with `ok(s)`, to 1e-4, given `ok(0)`.
-fn largest_scale(ok: impl Fn(f64) -> bool) -> f64 {
-    if ok(1.0) {
-        return 1.0;
-    }
-    let (mut lo, mut hi) = (0.0, 1.0);
-    while hi - lo > 1e-4 {
-        let mid = 0.5 * (lo + hi);
-        if ok(mid) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    lo
 }
 
 /// Whether `pose` keeps the sliders, gaps and links inside `limits`' margins.
