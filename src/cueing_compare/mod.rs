@@ -70,12 +70,19 @@ pub const OUTPUTS: [&str; 4] = [
     "presets.toml",
 ];
 
-/// The presets of [`WANTED_PRESETS`] that [`crate::cueing::CueingSettings::preset`] knows.
+/// The presets of [`WANTED_PRESETS`] there are: those [`crate::cueing::CueingSettings::preset`]
+/// knows by name, and the others as `assets/cueing/NAME.toml` where that file exists (from the
+/// working directory, as a path on the command line is).
 pub fn default_presets() -> Vec<String> {
     WANTED_PRESETS
         .iter()
-        .filter(|p| crate::cueing::CueingSettings::preset(p).is_some())
-        .map(|p| p.to_string())
+        .filter_map(|p| {
+            if crate::cueing::CueingSettings::preset(p).is_some() {
+                return Some(p.to_string());
+            }
+            let file = format!("assets/cueing/{p}.toml");
+            Path::new(&file).is_file().then_some(file)
+        })
         .collect()
 }
 
@@ -256,7 +263,10 @@ pub enum CompareError {
         /// The directory.
         dir: PathBuf,
     },
-    /// A file or directory could not be read, listed or removed.
+    /// The output directory could not be locked, listed or cleared.
+    #[error(transparent)]
+    OutDir(#[from] crate::outdir::OutDirError),
+    /// The output directory could not be created, or a file of it read.
     #[error("{what} {}", path.display())]
     Io {
         /// What was being done.
@@ -316,13 +326,22 @@ pub enum CompareError {
 
 /// Runs the comparison `request` asks for and writes its files; `progress` is called once
 /// before the runs and after each, from the thread that ran it. Everything the request names
-/// is checked before anything runs, and nothing is written unless every run finished.
+/// is checked before anything runs, and nothing but the directory and its lock
+/// ([`crate::outdir::DirLock`]) is written unless every run finished.
 pub fn compare(
     request: &CompareRequest,
     progress: &(dyn Fn(Progress<'_>) + Sync),
     stop: &AtomicBool,
 ) -> Result<Written, CompareError> {
     let plan = runs::Plan::new(request)?;
+    check_out(&request.out, request.force)?;
+    std::fs::create_dir_all(&request.out).map_err(|source| CompareError::Io {
+        what: "creating",
+        path: request.out.clone(),
+        source,
+    })?;
+    // One writer at a time; checked again under the lock.
+    let _lock = crate::outdir::DirLock::exclusive(&request.out)?;
     check_out(&request.out, request.force)?;
     let (rows, omct) = plan.run(request.jobs, progress, stop)?;
     let csv = table::flights_csv(&rows);
@@ -332,7 +351,8 @@ pub fn compare(
     let rows = table::parse_flights(&csv, Path::new("comparison.csv"))?;
     let omct = table::parse_omct(&omct_csv, Path::new("omct.csv"))?;
     if request.force {
-        clear(&request.out)?;
+        let names = crate::outdir::entries(&request.out)?;
+        crate::outdir::clear(&request.out, &names, is_output)?;
     }
     let out = &request.out;
     let mut files = Vec::new();
@@ -358,6 +378,7 @@ pub fn compare(
 /// `comparison.md` of the comparison in `dir`, from its `comparison.csv` and `omct.csv`
 /// alone.
 pub fn report_markdown(dir: &Path) -> Result<String, CompareError> {
+    let _lock = crate::outdir::DirLock::shared(dir)?;
     let (rows, omct) = read_dir(dir)?;
     Ok(markdown(&rows, &omct))
 }
@@ -366,6 +387,7 @@ pub fn report_markdown(dir: &Path) -> Result<String, CompareError> {
 /// `comparison.csv` and `omct.csv`, without running anything.
 pub fn regenerate(dir: &Path) -> Result<Written, CompareError> {
     let (rows, omct) = read_dir(dir)?;
+    let _lock = crate::outdir::DirLock::exclusive(dir)?;
     let markdown = markdown(&rows, &omct);
     let path = dir.join("comparison.md");
     crate::atomic::write(&path, markdown.as_bytes())?;
@@ -407,45 +429,15 @@ fn is_output(name: &str) -> bool {
     OUTPUTS.contains(&name) || name.ends_with(".png")
 }
 
-/// Refuses an output directory that holds anything, unless `force`.
+/// Refuses an output directory that holds anything, unless `force`; nothing is created.
 fn check_out(dir: &Path, force: bool) -> Result<(), CompareError> {
-    let io = |what, source| CompareError::Io {
-        what,
-        path: dir.to_path_buf(),
-        source,
-    };
-    let entries = match std::fs::read_dir(dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(io("listing", e)),
-    };
-    let mut any = false;
-    for entry in entries {
-        entry.map_err(|e| io("listing", e))?;
-        any = true;
+    if !dir.exists() {
+        return Ok(());
     }
-    if any && !force {
+    if !crate::outdir::entries(dir)?.is_empty() && !force {
         return Err(CompareError::NotEmpty {
             dir: dir.to_path_buf(),
         });
-    }
-    Ok(())
-}
-
-/// Removes what a comparison wrote into `dir`, and nothing else.
-fn clear(dir: &Path) -> Result<(), CompareError> {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return Ok(());
-    };
-    for entry in entries.flatten() {
-        let path = entry.path();
-        if path.is_file() && is_output(&entry.file_name().to_string_lossy()) {
-            std::fs::remove_file(&path).map_err(|source| CompareError::Io {
-                what: "removing",
-                path: path.clone(),
-                source,
-            })?;
-        }
     }
     Ok(())
 }

@@ -15,8 +15,8 @@ use crate::common::LayerArgs;
 pub struct CueingCompareArgs {
     /// The presets, comma-separated: names (classical, gentle, mpc, ...) or .toml files holding
     /// only a [cueing] table (labelled by their stem); the first is the one the others are
-    /// paired against (default: those of classical, classical-tuned, mpc, mpc-tuned this build
-    /// has).
+    /// paired against (default: those of classical, classical-tuned, mpc, mpc-tuned there are,
+    /// by name or as assets/cueing/NAME.toml from the working directory).
     #[arg(long, value_name = "P,P,...")]
     pub presets: Option<String>,
     /// The flights, comma-separated: builtin:assets/flights/NAME.csv or paths (default: the six
