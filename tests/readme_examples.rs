@@ -83,3 +83,46 @@ fn the_readme_examples_run_as_written_from_outside_the_repository() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_readme_cueing_comparison_is_the_committed_one_and_regenerates_from_its_csv_files() {
+    // README's "Comparing cueing algorithms" quotes assets/cueing/comparison/comparison.md
+    // between its markers; that file is what the committed comparison.csv and omct.csv give
+    // (`sp120 cueing-compare --regenerate`), so the report code is checked without running
+    // the flights again.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/cueing/comparison");
+    let committed = std::fs::read_to_string(dir.join("comparison.md")).unwrap();
+    let readme = include_str!("../README.md");
+    let quoted = readme
+        .split("<!-- cueing-compare: assets/cueing/comparison/comparison.md -->\n")
+        .nth(1)
+        .and_then(|rest| rest.split("<!-- end cueing-compare -->").next())
+        .expect("README.md has the cueing comparison between its markers");
+    assert_eq!(
+        quoted.trim(),
+        committed.trim(),
+        "README's cueing comparison is not assets/cueing/comparison/comparison.md"
+    );
+    assert_eq!(
+        sp120::cueing_compare::report_markdown(&dir).unwrap(),
+        committed,
+        "comparison.md is stale: `sp120 cueing-compare --regenerate --out assets/cueing/comparison`"
+    );
+    // Every preset ran every flight, once.
+    let csv = std::fs::read_to_string(dir.join("comparison.csv")).unwrap();
+    let rows: Vec<(String, String)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut c = l.split(',');
+            (c.next().unwrap().into(), c.next().unwrap().into())
+        })
+        .collect();
+    let mut presets: Vec<&String> = rows.iter().map(|r| &r.0).collect();
+    let mut flights: Vec<&String> = rows.iter().map(|r| &r.1).collect();
+    presets.dedup();
+    flights.sort();
+    flights.dedup();
+    assert_eq!(flights.len(), 6, "{flights:?}");
+    assert_eq!(rows.len(), presets.len() * flights.len());
+}
