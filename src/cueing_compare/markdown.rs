@@ -11,6 +11,9 @@ use crate::stats::{mcnemar_exact_p, median, sign_test_p};
 /// The sets in the order of the tables.
 const SETS: [&str; 3] = ["training", "held-out", "other"];
 
+/// An OMCT fit whose residual is past this is marked in the table.
+const RESIDUAL_MARK: f64 = 0.1;
+
 /// Channel units, in [`CHANNEL_NAMES`] order.
 const UNITS: [&str; 6] = ["m/s^2", "m/s^2", "m/s^2", "rad/s", "rad/s", "rad/s"];
 
@@ -447,7 +450,10 @@ fn omct_table(s: &mut String, presets: &[&str], omct: &[OmctRow]) {
         "\n**OMCT.** Gain and phase of what the platform delivers at G against the aircraft's \
          motion (ICAO 9625's objective motion cueing test on the whole chain, see \
          `sp120 omct`). The direct tests' gains are dimensionless; pitch-surge and roll-sway \
-         are in m/s^2 per rad, surge-pitch and sway-roll in rad per m/s^2.\n\n",
+         are in m/s^2 per rad, surge-pitch and sway-roll in rad per m/s^2. `*` marks a fit \
+         whose residual (in `omct.csv`) is past 0.1 of the fitted sinusoid: the response is not \
+         one sinusoid at the test frequency (a nonlinearity, or a gain so small that the rest \
+         shows).\n\n",
     );
     let head: Vec<String> = presets
         .iter()
@@ -473,7 +479,10 @@ fn omct_table(s: &mut String, presets: &[&str], omct: &[OmctRow]) {
                     .iter()
                     .find(|r| r.preset == *p && r.test == test && r.omega_rad_s == w);
                 match r.map(|r| r.fit) {
-                    Some(Some([g, ph, _])) => format!("{} | {ph:.1}", sig(g)),
+                    Some(Some([g, ph, residual])) => {
+                        let mark = if residual > RESIDUAL_MARK { "*" } else { "" };
+                        format!("{}{mark} | {ph:.1}", sig(g))
+                    }
                     Some(None) => "trip | trip".into(),
                     None => "- | -".into(),
                 }
