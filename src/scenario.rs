@@ -12,6 +12,7 @@ use crate::controller::{
     Controller, ControllerError, ControllerKind, EcamController, EcamOptions, GovernedController,
     IndependentController, LoadPredictor, PayloadEstimate,
 };
+use crate::live::CueTrace;
 use crate::motion::ground::ProcessingReport;
 use crate::motion::{
     Earthquake, FlightLog, FlightMotion, MotionError, MotionSource, PoseCsv, Sinusoid, SourceKind,
@@ -98,9 +99,23 @@ pub struct Scenario {
     pub cam: MethodDecision,
     /// For a ground-motion scenario: filters, scale factors and peaks.
     pub ground_motion: Option<ProcessingReport>,
+    /// For a flight scenario: the aircraft's motion and the cueing's demand, one sample per
+    /// row of the log, against which a run judges what the pilot perceives.
+    pub flight: Option<Arc<FlightTrace>>,
     /// What the scenario changed from what was asked, for the user to read (a duration past
     /// the end of the motion, capped).
     pub notes: Vec<String>,
+}
+
+/// A flight log as the cueing saw it: per sample, the aircraft's motion at the pilot's
+/// reference point, what the cueing asked the platform for and the pose it planned (after
+/// the workspace's scale).
+#[derive(Debug, Clone)]
+pub struct FlightTrace {
+    /// The log's sample period (s).
+    pub period_s: f64,
+    /// One per row of the log.
+    pub trace: CueTrace,
 }
 
 /// The cam decision in a serialisable form for summaries.
@@ -120,7 +135,11 @@ impl Scenario {
     /// Builds the scenario described by `config` on `platform`.
     pub fn build(config: Config, platform: Platform) -> Result<Self, ScenarioError> {
         let controller = config.controller.validate()?;
-        let (source, ground_motion) = motion_source(&config, &platform)?;
+        let Source {
+            motion: source,
+            ground_motion,
+            flight,
+        } = motion_source(&config, &platform)?;
         let mut notes = Vec::new();
         let duration = if config.run.duration_s > 0.0 {
             if config.run.duration_s > source.duration_s() + 1e-9 {
@@ -163,6 +182,7 @@ impl Scenario {
             controller,
             cam,
             ground_motion,
+            flight,
             notes,
         })
     }
@@ -185,6 +205,7 @@ impl Scenario {
             controller,
             cam,
             ground_motion: None,
+            flight: None,
             notes: Vec::new(),
         })
     }
@@ -399,15 +420,30 @@ pub fn force_limit_of_fraction(
     })
 }
 
-type Source = (Box<dyn MotionSource>, Option<ProcessingReport>);
+/// A scenario's motion, and what its kind of source knows besides.
+struct Source {
+    motion: Box<dyn MotionSource>,
+    ground_motion: Option<ProcessingReport>,
+    flight: Option<Arc<FlightTrace>>,
+}
+
+impl Source {
+    fn plain(motion: Box<dyn MotionSource>) -> Self {
+        Self {
+            motion,
+            ground_motion: None,
+            flight: None,
+        }
+    }
+}
 
 fn motion_source(config: &Config, platform: &Platform) -> Result<Source, ScenarioError> {
     let m = &config.motion;
     Ok(match m.source {
-        SourceKind::Sinusoid => (
-            Box::new(Sinusoid::new(platform.cockpit.home, m.sinusoid.clone())?),
-            None,
-        ),
+        SourceKind::Sinusoid => Source::plain(Box::new(Sinusoid::new(
+            platform.cockpit.home,
+            m.sinusoid.clone(),
+        )?)),
         SourceKind::GroundMotion => {
             let quake = Earthquake::new(
                 platform,
@@ -416,7 +452,10 @@ fn motion_source(config: &Config, platform: &Platform) -> Result<Source, Scenari
                 config.run.max_cycles,
             )?;
             let report = quake.report().clone();
-            (Box::new(quake), Some(report))
+            Source {
+                ground_motion: Some(report),
+                ..Source::plain(Box::new(quake))
+            }
         }
         SourceKind::FlightCsv => {
             if m.flight_csv.file.is_empty() {
@@ -427,17 +466,19 @@ fn motion_source(config: &Config, platform: &Platform) -> Result<Source, Scenari
                 .into());
             }
             let log = FlightLog::from_file(&m.flight_csv.file)?;
-            (
-                Box::new(FlightMotion::new(
-                    &log,
-                    &config.cueing,
-                    &config.perception,
-                    &m.flight_csv,
-                    platform,
-                    config.supervisor.max_acceleration_m_s2,
-                )?),
-                None,
-            )
+            let motion = FlightMotion::new(
+                &log,
+                &config.cueing,
+                &config.perception,
+                &m.flight_csv,
+                platform,
+                config.supervisor.max_acceleration_m_s2,
+            )?;
+            let flight = flight_trace(&log, &motion, platform);
+            Source {
+                flight: Some(Arc::new(flight)),
+                ..Source::plain(Box::new(motion))
+            }
         }
         SourceKind::PoseCsv => {
             if m.pose_csv.file.is_empty() {
@@ -447,9 +488,29 @@ fn motion_source(config: &Config, platform: &Platform) -> Result<Source, Scenari
                 ))
                 .into());
             }
-            (Box::new(PoseCsv::from_file(&m.pose_csv.file)?), None)
+            Source::plain(Box::new(PoseCsv::from_file(&m.pose_csv.file)?))
         }
     })
+}
+
+/// The log's aircraft motion with the cue of each sample and the pose planned for it, home
+/// plus the cue's offset at the workspace's scale.
+fn flight_trace(log: &FlightLog, motion: &FlightMotion, platform: &Platform) -> FlightTrace {
+    let home = platform.cockpit.home.to_array();
+    let mut trace = CueTrace::default();
+    for ((aircraft, cue), scale) in log
+        .samples
+        .iter()
+        .zip(&motion.cues)
+        .zip(&motion.workspace_scale)
+    {
+        let pose = std::array::from_fn(|i| home[i] + scale * cue.pose_offset[i]);
+        trace.push(cue, aircraft, pose);
+    }
+    FlightTrace {
+        period_s: log.period_s,
+        trace,
+    }
 }
 
 /// The paper's rule on the summed spectrum of the six planned slider *accelerations*.

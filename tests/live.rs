@@ -430,3 +430,127 @@ fn sigint_or_sigterm_while_waiting_for_the_first_packet_ends_live_at_once() {
         assert_eq!(status.and_then(|s| s.code()), Some(code), "{signal}");
     }
 }
+
+/// `sp120 run` on a flight (`motion.source = "flight_csv"`), its pilot cues judged against the
+/// log at the wall-clock time of each cycle.
+fn flight_scenario() -> sp120::scenario::Scenario {
+    let c = config(&format!(
+        "[run]\nduration_s = 6.0\n[motion]\nsource = \"flight_csv\"\n[motion.flight_csv]\nfile = \"{FLIGHT}\"\n"
+    ));
+    let platform = Platform::shipped(&c.platform).expect("platform");
+    sp120::scenario::Scenario::build(c, platform).expect("flight scenario")
+}
+
+#[test]
+fn a_flight_run_reports_what_the_pilot_perceives_computed_here_from_the_log_and_the_poses() {
+    use sp120::cueing::perception::Vestibular;
+    use sp120::cueing::washout::flu;
+    let scenario = flight_scenario();
+    let t = scenario.config.run.control_period_s;
+    let mut poses = sp120::live::DeliveredTrace::default();
+    let r = session::run_on(
+        &scenario,
+        scenario.controller,
+        scenario.backend().expect("plant"),
+        session::Supervision::On,
+        &mut poses,
+        &AtomicBool::new(false),
+    )
+    .expect("flight run");
+    let flight = r.flight.as_ref().expect("a flight run reports its cues");
+    let p = flight.perceived.as_ref().expect("perceived");
+    let n = poses.poses.len();
+    assert_eq!(n, r.summary.cycles);
+    assert_eq!(
+        p.samples,
+        n - 2,
+        "central differences drop the first and last cycle"
+    );
+    // Independently: the log's own rows (at the control period, row k is cycle k) and the
+    // cockpit's poses, each through a fresh vestibular model.
+    let log = FlightLog::from_file(FLIGHT).expect("log");
+    assert_eq!(log.period_s, t);
+    let delivered = sp120::live::cues::delivered(&poses.poses, t);
+    let (mut in_aircraft, mut on_platform) = (
+        Vestibular::new(&scenario.config.perception, t).unwrap(),
+        Vestibular::new(&scenario.config.perception, t).unwrap(),
+    );
+    let mut sq = [0.0; 6];
+    for (k, (f, w)) in delivered.iter().enumerate() {
+        let s = &log.samples[k + 1];
+        let a = in_aircraft
+            .step(flu(s.specific_force_frd_m_s2), flu(s.omega_frd_rad_s))
+            .channels();
+        let b = on_platform.step(*f, *w).channels();
+        for c in 0..6 {
+            sq[c] += (a[c] - b[c]).powi(2);
+        }
+    }
+    for (c, (sq, reported)) in sq.iter().zip(&p.rms_error).enumerate() {
+        let rms = (sq / delivered.len() as f64).sqrt();
+        assert!(
+            (rms - reported).abs() <= 1e-12 * rms.max(1e-9),
+            "channel {c}: reported {reported} against {rms} computed here"
+        );
+    }
+    // The climbing turn banks: the platform moves inside its strokes, and its surge percept
+    // follows the aircraft's (the washout's tilt), though not exactly.
+    assert!(
+        flight.workspace_use > 0.01 && flight.workspace_use < 1.0,
+        "{}",
+        flight.workspace_use
+    );
+    assert!(p.correlation[0].unwrap() > 0.5, "{:?}", p.correlation);
+    assert_eq!(flight.demanded_vs_delivered.samples, p.samples);
+    // The summary JSON holds it under `flight`, and a run of another source has none.
+    let json = serde_json::to_value(&r).unwrap();
+    assert_eq!(json["flight"]["perceived"]["samples"], p.samples);
+    let sine = {
+        let c = config("[run]\nduration_s = 1.0\n");
+        let platform = Platform::shipped(&c.platform).unwrap();
+        sp120::scenario::Scenario::build(c, platform).unwrap()
+    };
+    assert!(sine.flight.is_none());
+}
+
+#[test]
+fn a_recorded_flight_run_holds_the_perceived_cues() {
+    let dir = std::env::temp_dir().join(format!("sp120-flight-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("flight.rrd");
+    let scenario = flight_scenario();
+    let options = session::RecordOptions {
+        sinks: sp120::recording::SinkOptions {
+            file: Some(file.clone()),
+            ..Default::default()
+        },
+        recorder: Default::default(),
+    };
+    let rec = session::record(
+        &scenario,
+        &session::RunRequest::new(&scenario),
+        &options,
+        &mut sp120::run::NoObserver,
+        &mut |_| {},
+        &AtomicBool::new(false),
+    )
+    .expect("recorded flight");
+    let cycles = rec.report.expect("report").summary.cycles;
+    let summary = sp120::recording::summarize(&file).expect("readable");
+    use sp120::recording::schema as path;
+    for entity in [
+        path::CUES_SPECIFIC_FORCE_DEMANDED,
+        path::CUES_SPECIFIC_FORCE_DELIVERED,
+        path::CUES_PERCEIVED_AIRCRAFT,
+        path::CUES_PERCEIVED_PLATFORM,
+    ] {
+        let e = summary
+            .entities
+            .get(entity)
+            .unwrap_or_else(|| panic!("{entity} missing"));
+        assert!(e.count(path::TIMELINE_CYCLE) >= cycles - 2, "{entity}");
+    }
+    // A flight run has no live source, so no live event.
+    assert_eq!(summary.texts_under(path::EVENTS_LIVE).count(), 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -63,6 +63,23 @@ impl CueTrace {
             aircraft_omega_flu_rad_s: flu(aircraft.omega_frd_rad_s),
         });
     }
+
+    /// This trace, sampled at `period_s`, taken at each of `cycles` cycles of
+    /// `cycle_period_s` from t = 0: the sample nearest each cycle's time, the last one past
+    /// the end (a flight log's demand against a run's cycles, at equal periods sample for
+    /// sample).
+    pub fn at_cycles(&self, period_s: f64, cycle_period_s: f64, cycles: usize) -> CueTrace {
+        let Some(last) = self.samples.len().checked_sub(1) else {
+            return CueTrace::default();
+        };
+        let samples = (0..cycles)
+            .map(|k| {
+                let j = (k as f64 * cycle_period_s / period_s).round() as usize;
+                self.samples[j.min(last)]
+            })
+            .collect();
+        CueTrace { samples }
+    }
 }
 
 /// The cockpit's actual pose and the measured slider positions of every cycle: a

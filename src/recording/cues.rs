@@ -12,24 +12,26 @@ use crate::live::cues::{delivered, percepts, CueTrace};
 use crate::pose::Pose;
 
 /// Logs `trace`, the cues delivered by the `actual` poses of the same cycles, what the pilot
-/// perceives of both through `perception`, and `counts` (what the gate and the feed counted)
-/// as an event at the last cycle.
+/// perceives of both through `perception`, and `counts` (what a live run's gate and feed
+/// counted) as an event at the last cycle.
 pub fn log(
     rec: &RecordingStream,
     trace: &CueTrace,
     actual: &[Pose],
     period_s: f64,
     perception: &VestibularSettings,
-    counts: &str,
+    counts: Option<&str>,
 ) -> Result<(), RecordingError> {
     let n = trace.samples.len().min(actual.len());
     let last = n.saturating_sub(1);
     rec.set_time_sequence(path::TIMELINE_CYCLE, last as i64);
     rec.set_duration_secs(path::TIMELINE_SIM_TIME, last as f64 * period_s);
-    rec.log(
-        path::EVENTS_LIVE,
-        &rerun::TextLog::new(counts).with_level(rerun::TextLogLevel::INFO),
-    )?;
+    if let Some(counts) = counts {
+        rec.log(
+            path::EVENTS_LIVE,
+            &rerun::TextLog::new(counts).with_level(rerun::TextLogLevel::INFO),
+        )?;
+    }
     if n < 3 {
         return Ok(());
     }

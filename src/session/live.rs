@@ -25,7 +25,7 @@ use crate::plan::SharedPlan;
 use crate::platform::{Platform, AXES};
 use crate::pose::Pose;
 use crate::recording::ServeOptions;
-use crate::run::{CycleFrame, FeedStep, ObserverError, Observers, Pacer, PlanFeed, RunObserver};
+use crate::run::{FeedStep, ObserverError, Observers, Pacer, PlanFeed, RunObserver};
 use crate::scenario::{BackendChoice, Scenario};
 use crate::session::Supervision;
 
@@ -102,14 +102,6 @@ struct Feed<'a>(&'a RefCell<LiveFeed>);
 impl PlanFeed for Feed<'_> {
     fn before_cycle(&mut self, k: usize, plan: &SharedPlan) -> Result<FeedStep, ObserverError> {
         self.0.borrow_mut().before_cycle(k, plan)
-    }
-}
-
-struct Delivered<'a>(&'a RefCell<DeliveredTrace>);
-
-impl RunObserver for Delivered<'_> {
-    fn on_cycle(&mut self, frame: &CycleFrame<'_>) -> Result<(), ObserverError> {
-        self.0.borrow_mut().on_cycle(frame)
     }
 }
 
@@ -204,7 +196,7 @@ pub fn live_from(
     if let Some(p) = pacer.as_mut() {
         watchers.push(p);
     }
-    let mut delivered_observer = Delivered(&delivered);
+    let mut delivered_observer = super::trace::Shared(&delivered);
     watchers.push(&mut delivered_observer);
     let mut all = Observers(watchers);
     let mut fed = Feed(&feed);
@@ -225,7 +217,7 @@ pub fn live_from(
                     &delivered.borrow().poses,
                     period_s,
                     &perception,
-                    &counts,
+                    Some(&counts),
                 )
             };
             let (run, recorded) = record_fed(

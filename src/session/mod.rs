@@ -6,6 +6,7 @@
 //! is supervised unless the request says otherwise: a test that needs the bare loop asks for
 //! [`Supervision::Off`] by name.
 
+mod flight;
 mod live;
 mod lookahead;
 mod record;
@@ -15,6 +16,7 @@ use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 
+pub use flight::{demand_at_cycles, FlightFacts};
 pub use live::{live, live_from, LiveFacts, LiveOptions, LiveOutcome, LiveReport};
 pub use lookahead::{lookahead_study, LookaheadRow, LOOKAHEAD_HEADER};
 pub use record::{record, record_fed, RecordOptions, Recorded};
@@ -133,6 +135,10 @@ pub struct RunReport {
     pub fidelity: crate::fidelity::Fidelity,
     /// What the safety supervisor did; `None` for an unsupervised run.
     pub supervisor: Option<SupervisorReport>,
+    /// For a flight (`motion.source = "flight_csv"`): the pilot's cues, demanded against
+    /// delivered and as perceived, and the workspace the run used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flight: Option<FlightFacts>,
     /// The resolved configuration the run was built from: as a TOML overlay (or alone) it
     /// reproduces the run.
     pub config: Config,
@@ -218,6 +224,9 @@ fn run_on_fed(
 ) -> Result<RunReport, SessionError> {
     let mut controller = scenario.controller(controller)?;
     let mut trace = trace::Trace::new(scenario.config.run.control_period_s, observer);
+    if scenario.flight.is_some() {
+        trace.delivered = Some(crate::live::DeliveredTrace::default());
+    }
     let (out, supervisor) = match supervision {
         Supervision::On => {
             let mut supervised = scenario.supervised(backend)?;
@@ -245,6 +254,10 @@ fn run_on_fed(
             (out, None)
         }
     };
+    let flight = match (&scenario.flight, &trace.delivered) {
+        (Some(log), Some(delivered)) => Some(flight::facts(scenario, log, delivered)?),
+        _ => None,
+    };
     let series = trace.series;
     let fidelity = series
         .fidelity(&scenario.config.fidelity)
@@ -255,6 +268,7 @@ fn run_on_fed(
         summary: out.summary,
         fidelity,
         supervisor,
+        flight,
         config: scenario.config.clone(),
         switches: out.switches,
         series,

@@ -2,10 +2,13 @@
 //! per-cycle recorder, and the file completed (a failed run's recording kept, with the failure
 //! as its last event) before the run's error is returned.
 
+use std::cell::RefCell;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use super::{error_chain, run_fed, RunReport, RunRequest, SessionError};
+use super::trace::Shared;
+use super::{demand_at_cycles, error_chain, run_fed, RunReport, RunRequest, SessionError};
+use crate::live::DeliveredTrace;
 use crate::recording::{self, RecorderOptions, RunEnd, ServeOptions, SinkOptions};
 use crate::run::{Observers, PlanFeed, RunObserver, WholePlan};
 use crate::scenario::Scenario;
@@ -98,14 +101,41 @@ pub fn record(
     on_serving: &mut dyn FnMut(&ServeOptions),
     stop: &AtomicBool,
 ) -> Result<Recorded, SessionError> {
+    let Some(flight) = scenario.flight.clone() else {
+        return record_fed(
+            scenario,
+            request,
+            &mut WholePlan,
+            options,
+            observer,
+            on_serving,
+            &mut |_| Ok(()),
+            stop,
+        );
+    };
+    // A flight's cues are logged as a live run's are, from the cockpit's poses of every cycle.
+    let delivered = RefCell::new(DeliveredTrace::default());
+    let mut keep = Shared(&delivered);
+    let mut both = Observers(vec![observer, &mut keep]);
+    let mut after = |stream: &rerun::RecordingStream| {
+        let poses = &delivered.borrow().poses;
+        recording::cues::log(
+            stream,
+            &demand_at_cycles(scenario, &flight, poses.len()),
+            poses,
+            scenario.config.run.control_period_s,
+            &scenario.config.perception,
+            None,
+        )
+    };
     record_fed(
         scenario,
         request,
         &mut WholePlan,
         options,
-        observer,
+        &mut both,
         on_serving,
-        &mut |_| Ok(()),
+        &mut after,
         stop,
     )
 }

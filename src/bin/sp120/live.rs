@@ -219,43 +219,11 @@ fn print_live(r: &LiveReport) {
         l.feed.cues_refused,
         l.feed.extrapolation_held
     );
-    println!(
-        "transport delay {:.1} ms ({} channel, correlation {:.3})",
-        1e3 * l.demanded_vs_delivered.transport_delay_s,
-        l.demanded_vs_delivered.delay_channel,
-        l.demanded_vs_delivered.delay_correlation
+    super::run::print_cues(
+        &l.demanded_vs_delivered,
+        l.perceived.as_ref(),
+        l.workspace_use,
     );
-    println!("demanded by the washout against delivered by the platform:");
-    println!("cue     RMS error   demanded RMS  delivered RMS  correlation  false cues");
-    for (name, c) in sp120::live::cues::CHANNELS
-        .iter()
-        .zip(&l.demanded_vs_delivered.channels)
-    {
-        println!(
-            "{name:<4} {:>12.4e} {:>13.4e} {:>14.4e} {:>12.3} {:>10.2} %",
-            c.rms_error,
-            c.demanded_rms,
-            c.delivered_rms,
-            c.correlation,
-            100.0 * c.false_cue_fraction
-        );
-    }
-    println!(
-        "workspace use: {:.1} % of the stroke of the slider that swept the most",
-        100.0 * l.workspace_use
-    );
-    if let Some(p) = &l.perceived {
-        println!("perceived in the aircraft against perceived on the platform (vestibular model):");
-        println!("cue     RMS error  correlation  false cues");
-        for (c, name) in sp120::live::cues::CHANNELS.iter().enumerate() {
-            let corr = p.correlation[c].map_or_else(|| "-".to_string(), |r| format!("{r:.3}"));
-            println!(
-                "{name:<4} {:>12.4e} {corr:>12} {:>10.2} %",
-                p.rms_error[c],
-                100.0 * p.false_cue_share[c]
-            );
-        }
-    }
     if let Some(m) = &l.mpc {
         let us = |t: Option<f64>| t.map_or_else(|| "-".to_string(), |t| format!("{:.0}", t * 1e6));
         println!(

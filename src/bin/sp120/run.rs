@@ -259,6 +259,48 @@ pub fn backend_choice(
 }
 
 /// Prints a run's summary as a readable table.
+/// Prints a run's pilot cues: demanded against delivered, and as perceived.
+pub fn print_cues(
+    demanded: &sp120::live::PilotCues,
+    perceived: Option<&sp120::cueing::perception::PerceptionMetrics>,
+    workspace_use: f64,
+) {
+    println!(
+        "transport delay {:.1} ms ({} channel, correlation {:.3})",
+        1e3 * demanded.transport_delay_s,
+        demanded.delay_channel,
+        demanded.delay_correlation
+    );
+    println!("demanded by the washout against delivered by the platform:");
+    println!("cue     RMS error   demanded RMS  delivered RMS  correlation  false cues");
+    for (name, c) in sp120::live::cues::CHANNELS.iter().zip(&demanded.channels) {
+        println!(
+            "{name:<4} {:>12.4e} {:>13.4e} {:>14.4e} {:>12.3} {:>10.2} %",
+            c.rms_error,
+            c.demanded_rms,
+            c.delivered_rms,
+            c.correlation,
+            100.0 * c.false_cue_fraction
+        );
+    }
+    println!(
+        "workspace use: {:.1} % of the stroke of the slider that swept the most",
+        100.0 * workspace_use
+    );
+    if let Some(p) = perceived {
+        println!("perceived in the aircraft against perceived on the platform (vestibular model):");
+        println!("cue     RMS error  correlation  false cues");
+        for (c, name) in sp120::live::cues::CHANNELS.iter().enumerate() {
+            let corr = p.correlation[c].map_or_else(|| "-".to_string(), |r| format!("{r:.3}"));
+            println!(
+                "{name:<4} {:>12.4e} {corr:>12} {:>10.2} %",
+                p.rms_error[c],
+                100.0 * p.false_cue_share[c]
+            );
+        }
+    }
+}
+
 pub fn print_summary(r: &RunReport) {
     let s = &r.summary;
     println!(
@@ -296,6 +338,13 @@ pub fn print_summary(r: &RunReport) {
         println!(
             "time index: its advance strays from one period by {:.3e} s RMS at the {} master switches, {:.3e} s elsewhere",
             st.rms_at_switches_s, st.switches, st.rms_elsewhere_s
+        );
+    }
+    if let Some(fl) = &r.flight {
+        print_cues(
+            &fl.demanded_vs_delivered,
+            fl.perceived.as_ref(),
+            fl.workspace_use,
         );
     }
     if let Some(kg) = s.payload_estimate_kg {
