@@ -27,6 +27,7 @@
 pub mod fgnetfdm;
 mod filter;
 pub mod gate;
+pub mod lever;
 pub mod mpc;
 pub mod packet;
 pub mod perception;

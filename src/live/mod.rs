@@ -26,6 +26,9 @@ use serde::Deserialize;
 use crate::cueing::GateSettings;
 use crate::settings::{invalid, positive, InvalidSetting};
 
+/// The farthest an eyepoint may be from the centre of gravity (m): half the longest aircraft.
+pub const MAX_EYEPOINT_OFFSET_M: f64 = 50.0;
+
 /// The `[live]` section: a live run's look-ahead, its gate, its workspace limiter and the
 /// thresholds its pilot-cue metrics use.
 #[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
@@ -59,6 +62,12 @@ pub struct LiveSettings {
     pub false_cue_omega_rad_s: f64,
     /// The transport delay is searched for up to this lag (s).
     pub max_delay_s: f64,
+    /// Where the pilot's eyepoint is from the aircraft's centre of gravity, body frame FRD
+    /// (m), for X-Plane, whose g-loads are the centre of gravity's: its states are moved there
+    /// ([`crate::cueing::lever`]). FlightGear's FDM packets and the flight logs are at the
+    /// pilot already.
+    #[serde(default)]
+    pub xplane_eyepoint_frd_m: [f64; 3],
 }
 
 impl LiveSettings {
@@ -102,6 +111,14 @@ impl LiveSettings {
             false,
         )?;
         positive("live.max_delay_s", self.max_delay_s, false)?;
+        for (i, x) in self.xplane_eyepoint_frd_m.iter().enumerate() {
+            if !x.is_finite() || x.abs() > MAX_EYEPOINT_OFFSET_M {
+                return Err(invalid(
+                    &format!("live.xplane_eyepoint_frd_m[{i}]"),
+                    &format!("{x} m: must be finite and within {MAX_EYEPOINT_OFFSET_M} m of the centre of gravity"),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -111,6 +128,32 @@ impl LiveSettings {
             max_specific_force_rate_m_s3: self.max_specific_force_rate_m_s3,
             max_omega_rate_rad_s2: self.max_omega_rate_rad_s2,
             stale_after_s: self.stale_after_s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn an_eyepoint_that_is_not_finite_or_past_any_aircraft_is_refused_naming_its_entry() {
+        let shipped = crate::config::Config::shipped().unwrap().live;
+        assert_eq!(shipped.xplane_eyepoint_frd_m, [0.0; 3]);
+        for (i, x, ok) in [
+            (0, 49.0, true),
+            (2, -50.0, true),
+            (1, f64::NAN, false),
+            (2, 50.5, false),
+            (0, f64::NEG_INFINITY, false),
+        ] {
+            let mut live = shipped.clone();
+            live.xplane_eyepoint_frd_m[i] = x;
+            match live.validate() {
+                Ok(()) => assert!(ok, "{x} accepted"),
+                Err(e) => {
+                    assert!(!ok, "{x} refused: {e}");
+                    assert_eq!(e.key, format!("live.xplane_eyepoint_frd_m[{i}]"));
+                }
+            }
         }
     }
 }

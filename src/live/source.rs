@@ -5,6 +5,7 @@
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::time::Instant;
 
+use crate::cueing::lever::LeverArm;
 use crate::cueing::{AircraftState, Gate, Protocol};
 use crate::motion::FlightLog;
 
@@ -77,11 +78,19 @@ impl SourceSpec {
         ))
     }
 
-    /// Opens the source: reads the log, or binds the socket.
-    pub fn open(&self) -> Result<Box<dyn AircraftSource>, SourceError> {
+    /// Opens the source: reads the log, or binds the socket (X-Plane's states moved to
+    /// `live`'s eyepoint).
+    pub fn open(&self, live: &super::LiveSettings) -> Result<Box<dyn AircraftSource>, SourceError> {
         Ok(match self {
             Self::Csv(file) => Box::new(LogReplay::new(FlightLog::from_file(file)?)),
-            Self::Udp { protocol, bind } => Box::new(UdpSource::bind(*protocol, *bind)?),
+            Self::Udp { protocol, bind } => {
+                let source = UdpSource::bind(*protocol, *bind)?;
+                Box::new(match protocol {
+                    Protocol::XPlane => source.at_eyepoint(live.xplane_eyepoint_frd_m),
+                    // `A_*_pilot`: the eyepoint's already.
+                    Protocol::FgNetFdm => source,
+                })
+            }
         })
     }
 }
@@ -166,6 +175,7 @@ pub struct UdpSource {
     addr: SocketAddr,
     started: Instant,
     buf: Vec<u8>,
+    lever: LeverArm,
 }
 
 impl UdpSource {
@@ -186,7 +196,15 @@ impl UdpSource {
             // One byte longer than the protocol's longest packet, so that a longer datagram
             // arrives truncated and is refused by its length, not read as a shorter one.
             buf: vec![0; protocol.max_len() + 1],
+            lever: LeverArm::new([0.0; 3]),
         })
+    }
+
+    /// The same source with every accepted state moved from the centre of gravity to the
+    /// eyepoint `r_frd_m` (body frame FRD, m).
+    pub fn at_eyepoint(mut self, r_frd_m: [f64; 3]) -> Self {
+        self.lever = LeverArm::new(r_frd_m);
+        self
     }
 
     /// The bound address (with the port the system chose for port 0).
@@ -203,7 +221,7 @@ impl AircraftSource for UdpSource {
                 Ok((n, _)) => {
                     let t = self.started.elapsed().as_secs_f64();
                     if let Some(a) = gate.packet(self.protocol, &self.buf[..n], t) {
-                        latest = Some(a);
+                        latest = Some(self.lever.at_point(&a));
                     }
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => break,
@@ -281,5 +299,57 @@ mod tests {
         // Two whole ones accepted (the second at a later time), the one past 200 refused.
         assert_eq!(gate.counts.accepted, 2, "{:?}", gate.counts);
         assert_eq!(gate.counts.malformed, 1, "{:?}", gate.counts);
+    }
+
+    /// Polls `source` until the gate has accepted one more state, and returns it.
+    fn next_state(source: &mut dyn AircraftSource, gate: &mut Gate) -> AircraftState {
+        for _ in 0..400 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            if let Some(s) = source.poll(0.0, gate).unwrap().latest {
+                return s;
+            }
+        }
+        panic!("nothing arrived");
+    }
+
+    #[test]
+    fn xplane_states_are_moved_to_the_eyepoint_and_fgnetfdm_ones_are_not() {
+        // A steady turn at 0.5 rad/s of yaw rate: the pilot 3 m ahead of the centre of gravity
+        // feels the centripetal 0.75 m/s^2 towards it (-x), which X-Plane's CG g-loads lack.
+        let mut live = crate::config::Config::shipped().unwrap().live;
+        live.xplane_eyepoint_frd_m = [3.0, 0.0, 0.0];
+        let turning = AircraftState {
+            t_s: 0.0,
+            specific_force_frd_m_s2: [0.0, 0.0, -9.8],
+            omega_frd_rad_s: [0.0, 0.0, 0.5],
+            attitude_rad: [0.0; 3],
+        };
+        let send = UdpSocket::bind("127.0.0.1:0").unwrap();
+        for protocol in [Protocol::XPlane, Protocol::FgNetFdm] {
+            let spec = SourceSpec::Udp {
+                protocol,
+                bind: "127.0.0.1:0".parse().unwrap(),
+            };
+            let mut source = spec.open(&live).unwrap();
+            // Port 0 is chosen at bind: the source names the address it got.
+            let to: std::net::SocketAddr = source
+                .describe()
+                .split("://")
+                .nth(1)
+                .and_then(|a| a.parse().ok())
+                .unwrap();
+            let mut gate = Gate::new(live.gate());
+            send.send_to(&protocol.encode(&turning), to).unwrap();
+            let s = next_state(source.as_mut(), &mut gate);
+            let expected = match protocol {
+                Protocol::XPlane => -0.5 * 0.5 * 3.0,
+                Protocol::FgNetFdm => 0.0,
+            };
+            assert!(
+                (s.specific_force_frd_m_s2[0] - expected).abs() < 1e-6,
+                "{protocol:?}: {:?}",
+                s.specific_force_frd_m_s2
+            );
+        }
     }
 }

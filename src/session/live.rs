@@ -120,7 +120,9 @@ pub fn live(
     on_serving: &mut dyn FnMut(&ServeOptions),
     stop: &AtomicBool,
 ) -> Result<LiveOutcome, SessionError> {
-    let source = source.open().map_err(crate::live::LiveFeedError::from)?;
+    let source = source
+        .open(&config.live)
+        .map_err(crate::live::LiveFeedError::from)?;
     live_from(
         config, platform, source, options, record, observer, on_serving, stop,
     )

@@ -258,7 +258,6 @@ pub fn backend_choice(
     })
 }
 
-/// Prints a run's summary as a readable table.
 /// Prints a run's pilot cues: demanded against delivered, and as perceived.
 pub fn print_cues(
     demanded: &sp120::live::PilotCues,
@@ -301,6 +300,7 @@ pub fn print_cues(
     }
 }
 
+/// Prints a run's summary as a readable table.
 pub fn print_summary(r: &RunReport) {
     let s = &r.summary;
     println!(
