@@ -9,8 +9,8 @@ use crate::backend::{BackendError, ServoBackend};
 use crate::cam::{select_method, CamError, MethodDecision};
 use crate::config::{Config, ConfigError, ConfigSources};
 use crate::controller::{
-    Controller, ControllerError, ControllerKind, EcamController, EcamOptions, GovernedController,
-    IndependentController, LoadPredictor, PayloadEstimate,
+    Controller, ControllerError, ControllerKind, EcamController, EcamMaster, EcamOptions,
+    GovernedController, IndependentController, LoadPredictor, PayloadEstimate,
 };
 use crate::live::CueTrace;
 use crate::motion::ground::ProcessingReport;
@@ -249,25 +249,35 @@ impl Scenario {
                 c.window_points,
                 self.force_limits_n(),
             )?),
-            _ => Box::new(EcamController::new(
-                kind,
-                predictor,
-                EcamOptions {
-                    window_points: c.window_points,
-                    method: self.cam.method,
-                    solve: c.time_index,
-                    master_velocity: c.master_velocity,
-                    catch_up_gain_per_s: c.catch_up_gain_per_s,
-                    max_catch_up: c.max_catch_up,
-                    switch_hysteresis: c.switch_hysteresis,
-                    min_dwell_s: c.min_dwell_s,
-                    max_index_rate_change_per_s: c.max_index_rate_change_per_s,
-                    feedback_delay_cycles: c.feedback_delay_cycles,
-                    deflection_time_s: c.deflection_estimate_s,
-                },
-                self.force_limits_n(),
-            )?),
+            ControllerKind::Switching => Box::new(self.ecam(EcamMaster::Switching, predictor)?),
+            ControllerKind::Fixed(i) => Box::new(self.ecam(EcamMaster::Fixed(i), predictor)?),
         })
+    }
+
+    fn ecam(
+        &self,
+        master: EcamMaster,
+        predictor: LoadPredictor,
+    ) -> Result<EcamController, ScenarioError> {
+        let c = &self.config.controller;
+        Ok(EcamController::new(
+            master,
+            predictor,
+            EcamOptions {
+                window_points: c.window_points,
+                method: self.cam.method,
+                solve: c.time_index,
+                master_velocity: c.master_velocity,
+                catch_up_gain_per_s: c.catch_up_gain_per_s,
+                max_catch_up: c.max_catch_up,
+                switch_hysteresis: c.switch_hysteresis,
+                min_dwell_s: c.min_dwell_s,
+                max_index_rate_change_per_s: c.max_index_rate_change_per_s,
+                feedback_delay_cycles: c.feedback_delay_cycles,
+                deflection_time_s: c.deflection_estimate_s,
+            },
+            self.force_limits_n(),
+        )?)
     }
 
     /// The configured plant, at rest at the plan's first pose, carrying `[plant] payload_kg`.

@@ -154,3 +154,45 @@ fn the_shared_flags_paragraph_holds() {
         assert!(run.contains(c), "`sp120 run --help` does not name `{c}`");
     }
 }
+
+#[test]
+fn every_registered_controller_is_in_every_help_text_and_default_list() {
+    use sp120::controller::{ControllerKind, CONTROLLER_FAMILIES};
+    let names = ControllerKind::names();
+    for f in &CONTROLLER_FAMILIES {
+        assert!(names.contains(f.name), "{names}");
+    }
+    // Every command taking --controller or --controllers says so from the registry.
+    for command in [
+        "run",
+        "live",
+        "omct",
+        "cueing-compare",
+        "motion-tests",
+        "compare",
+    ] {
+        // clap wraps help text at the terminal's width: compare with the spaces squeezed.
+        let text: String = help(&[command])
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert!(
+            text.contains(&names),
+            "sp120 {command} --help lacks `{names}`:\n{text}"
+        );
+    }
+    for (command, list) in [
+        ("compare", ControllerKind::all_list()),
+        ("motion-tests", ControllerKind::all_list()),
+        ("live", ControllerKind::one_of_each_list()),
+    ] {
+        let text = help(&[command])
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert!(
+            text.contains(&format!("[default: {list}]")),
+            "{command}: {text}"
+        );
+    }
+}

@@ -73,20 +73,32 @@ pub struct EcamController {
     deflection_m: [f64; AXES],
 }
 
+/// Which master an ECAM follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EcamMaster {
+    /// The paper's: switched each cycle to the most heavily loaded axis.
+    Switching,
+    /// One axis throughout (0-based).
+    Fixed(usize),
+}
+
 impl EcamController {
-    /// An ECAM controller; `kind` must be `Switching` or `Fixed`.
+    /// An ECAM controller following `master`.
     pub fn new(
-        kind: ControllerKind,
+        master: EcamMaster,
         predictor: LoadPredictor,
         options: EcamOptions,
         force_limits_n: [f64; AXES],
     ) -> Result<Self, ControllerError> {
-        let master = match kind {
-            ControllerKind::Fixed(i) => Master::Fixed(i),
-            _ => Master::Switching(MasterSelector::new(
-                options.switch_hysteresis,
-                options.min_dwell_s,
-            )),
+        let (kind, master) = match master {
+            EcamMaster::Fixed(i) => (ControllerKind::Fixed(i), Master::Fixed(i)),
+            EcamMaster::Switching => (
+                ControllerKind::Switching,
+                Master::Switching(MasterSelector::new(
+                    options.switch_hysteresis,
+                    options.min_dwell_s,
+                )),
+            ),
         };
         let cams = CamSet::new(&predictor.plan(), options.method, options.window_points)?;
         Ok(Self {

@@ -14,7 +14,7 @@ mod predict;
 
 use serde::{Deserialize, Serialize};
 
-pub use ecam::{EcamController, EcamOptions};
+pub use ecam::{EcamController, EcamMaster, EcamOptions};
 pub use governed::{max_rate_for_loads, GovernedController, GovernorSettings};
 pub use independent::IndependentController;
 pub use master::{MasterSelector, MasterSwitch};
@@ -46,61 +46,218 @@ pub enum ControllerKind {
     Governed,
 }
 
+/// How a family makes its controllers.
+#[derive(Debug, Clone, Copy)]
+pub enum Members {
+    /// One controller.
+    One(ControllerKind),
+    /// One per master axis, `NAME:i` (i = 1..6, 0-based here); `NAME` alone is the configured
+    /// axis, `NAME:all` all six.
+    PerAxis(fn(usize) -> ControllerKind),
+}
+
+/// One family of controllers as the registry lists it: what the command line, the default
+/// lists, the help texts, the figures and the study reports know of it.
+#[derive(Debug, Clone, Copy)]
+pub struct ControllerFamily {
+    /// Its name: a controller's label is this (`NAME:i` for a per-axis one).
+    pub name: &'static str,
+    /// Its controllers.
+    pub members: Members,
+    /// Whether studies compare the others against it (a fixed master, independent tracking)
+    /// rather than draw its own regime map.
+    pub comparator: bool,
+}
+
+impl ControllerFamily {
+    /// Whether it takes a master axis.
+    pub fn per_axis(&self) -> bool {
+        matches!(self.members, Members::PerAxis(_))
+    }
+
+    /// Its controllers, a per-axis family's by axis.
+    pub fn kinds(&self) -> Vec<ControllerKind> {
+        match self.members {
+            Members::One(k) => vec![k],
+            Members::PerAxis(make) => (0..AXES).map(make).collect(),
+        }
+    }
+}
+
+/// Every family of controllers, in the order of default lists, help texts and the figures'
+/// palette: the one list a new controller is added to (beside its variant and its file).
+pub const CONTROLLER_FAMILIES: [ControllerFamily; 4] = [
+    ControllerFamily {
+        name: "switching",
+        members: Members::One(ControllerKind::Switching),
+        comparator: false,
+    },
+    ControllerFamily {
+        name: "fixed",
+        members: Members::PerAxis(ControllerKind::Fixed),
+        comparator: true,
+    },
+    ControllerFamily {
+        name: "independent",
+        members: Members::One(ControllerKind::Independent),
+        comparator: true,
+    },
+    ControllerFamily {
+        name: "governed",
+        members: Members::One(ControllerKind::Governed),
+        comparator: false,
+    },
+];
+
 impl ControllerKind {
-    /// Parses `switching`, `fixed`, `fixed:i` (i = 1..6, the axis numbering of the paper) or
-    /// `independent`; `fixed` alone uses `default_fixed` (1-based).
-    pub fn parse(text: &str, default_fixed: usize) -> Result<Self, InvalidSetting> {
+    /// Every controller, family by family in [`CONTROLLER_FAMILIES`]' order, a per-axis
+    /// family's by axis.
+    pub fn all() -> Vec<Self> {
+        CONTROLLER_FAMILIES.iter().flat_map(|f| f.kinds()).collect()
+    }
+
+    /// Its master axis (0-based), for a per-axis family's controller.
+    pub fn axis(&self) -> Option<usize> {
+        match self {
+            Self::Fixed(i) => Some(*i),
+            Self::Switching | Self::Independent | Self::Governed => None,
+        }
+    }
+
+    /// Its family in [`CONTROLLER_FAMILIES`]; `None` only for a variant left out of it, which
+    /// the registry's test refuses.
+    pub fn family(&self) -> Option<&'static ControllerFamily> {
+        CONTROLLER_FAMILIES
+            .iter()
+            .find(|f| f.kinds().contains(self))
+    }
+
+    /// Its place in [`Self::all`] (the figures' colour); past the end for an unregistered one.
+    pub fn index(&self) -> usize {
+        let all = Self::all();
+        all.iter().position(|k| k == self).unwrap_or(all.len())
+    }
+
+    /// Every controller as a list [`Self::parse_list`] reads: the default of the commands that
+    /// compare them all.
+    pub fn all_list() -> String {
+        Self::list_of(":all")
+    }
+
+    /// One of each family (a per-axis one at the configured axis): the default where a table
+    /// holds one row per kind.
+    pub fn one_of_each_list() -> String {
+        Self::list_of("")
+    }
+
+    fn list_of(per_axis_suffix: &str) -> String {
+        CONTROLLER_FAMILIES
+            .iter()
+            .map(|f| {
+                if f.per_axis() {
+                    format!("{}{per_axis_suffix}", f.name)
+                } else {
+                    f.name.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+
+    /// The names [`Self::parse`] takes, for help texts and errors: `switching, fixed, fixed:i
+    /// (i = 1..6), independent or governed`.
+    pub fn names() -> String {
+        let mut names: Vec<String> = Vec::new();
+        for f in &CONTROLLER_FAMILIES {
+            names.push(f.name.to_string());
+            if f.per_axis() {
+                names.push(format!("{}:i (i = 1..{AXES})", f.name));
+            }
+        }
+        let last = names.pop().unwrap_or_default();
+        format!("{} or {last}", names.join(", "))
+    }
+
+    /// The help text of a `--controller` option: the names, and what it defaults to.
+    pub fn help(default: &str) -> String {
+        format!("{} (default: {default})", Self::names())
+    }
+
+    /// The help text of a `--controllers` list option.
+    pub fn list_help() -> String {
+        let per_axis: Vec<String> = CONTROLLER_FAMILIES
+            .iter()
+            .filter(|f| f.per_axis())
+            .map(|f| format!("`{}:all` for all {AXES} of {}", f.name, f.name))
+            .collect();
+        format!(
+            "Comma-separated controllers: {}; {}",
+            Self::names(),
+            per_axis.join(", ")
+        )
+    }
+
+    /// Parses a name of [`Self::names`]; a per-axis family alone uses `default_axis`
+    /// (1-based, the axis numbering of the paper).
+    pub fn parse(text: &str, default_axis: usize) -> Result<Self, InvalidSetting> {
         let bad = |reason: String| InvalidSetting {
             key: "controller.kind".into(),
             reason,
+        };
+        let t = text.trim();
+        let (name, index) = match t.split_once(':') {
+            Some((name, index)) => (name, Some(index)),
+            None => (t, None),
+        };
+        let Some(family) = CONTROLLER_FAMILIES.iter().find(|f| f.name == name) else {
+            return Err(bad(format!("`{t}` is not one of {}", Self::names())));
         };
         let axis = |n: usize| {
             if (1..=AXES).contains(&n) {
                 Ok(n - 1)
             } else {
-                Err(bad(format!("fixed master axis {n} is not in 1..={AXES}")))
+                Err(bad(format!("{name} master axis {n} is not in 1..={AXES}")))
             }
         };
-        match text.trim() {
-            "switching" => Ok(Self::Switching),
-            "independent" => Ok(Self::Independent),
-            "governed" => Ok(Self::Governed),
-            "fixed" => Ok(Self::Fixed(axis(default_fixed)?)),
-            t => match t.strip_prefix("fixed:") {
-                Some(n) => {
-                    let n: usize = n.parse().map_err(|_| {
-                        bad(format!("`{t}`: the axis after `fixed:` must be 1..=6"))
-                    })?;
-                    Ok(Self::Fixed(axis(n)?))
-                }
-                None => Err(bad(format!(
-                    "`{t}` is not one of switching, fixed, fixed:i, independent, governed"
-                ))),
-            },
+        match (family.members, index) {
+            (Members::One(k), None) => Ok(k),
+            (Members::One(_), Some(_)) => Err(bad(format!("`{t}`: {name} takes no axis"))),
+            (Members::PerAxis(make), None) => Ok(make(axis(default_axis)?)),
+            (Members::PerAxis(make), Some(i)) => {
+                let n: usize = i.parse().map_err(|_| {
+                    bad(format!(
+                        "`{t}`: the axis after `{name}:` must be 1..={AXES}"
+                    ))
+                })?;
+                Ok(make(axis(n)?))
+            }
         }
     }
 
-    /// A comma-separated list of [`Self::parse`] names, where `fixed:all` stands for the six
-    /// fixed masters `fixed:1` to `fixed:6`.
-    pub fn parse_list(text: &str, default_fixed: usize) -> Result<Vec<Self>, InvalidSetting> {
+    /// A comma-separated list of [`Self::parse`] names, where `NAME:all` stands for the six
+    /// controllers of a per-axis family (`fixed:all`: `fixed:1` to `fixed:6`).
+    pub fn parse_list(text: &str, default_axis: usize) -> Result<Vec<Self>, InvalidSetting> {
         let mut kinds = Vec::new();
         for name in text.split(',') {
-            if name.trim() == "fixed:all" {
-                kinds.extend((0..AXES).map(Self::Fixed));
-            } else {
-                kinds.push(Self::parse(name, default_fixed)?);
+            let all_of = name.trim().strip_suffix(":all").and_then(|family| {
+                CONTROLLER_FAMILIES
+                    .iter()
+                    .find(|f| f.per_axis() && f.name == family)
+            });
+            match all_of {
+                Some(f) => kinds.extend(f.kinds()),
+                None => kinds.push(Self::parse(name, default_axis)?),
             }
         }
         Ok(kinds)
     }
 
-    /// The name used in reports: `switching`, `fixed:i` (1-based) or `independent`.
+    /// The name used in reports: its family's, with `:i` (1-based) for a per-axis one.
     pub fn label(&self) -> String {
-        match self {
-            Self::Switching => "switching".into(),
-            Self::Fixed(i) => format!("fixed:{}", i + 1),
-            Self::Independent => "independent".into(),
-            Self::Governed => "governed".into(),
+        let name = self.family().map_or("unregistered", |f| f.name);
+        match self.axis() {
+            Some(i) => format!("{name}:{}", i + 1),
+            None => name.into(),
         }
     }
 }
@@ -307,5 +464,52 @@ pub trait Controller {
     /// it online; `None` otherwise.
     fn payload_estimate_kg(&self) -> Option<f64> {
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_registry_lists_every_controller_once_and_every_label_reads_back() {
+        let all = ControllerKind::all();
+        assert_eq!(all.len(), 3 + AXES);
+        let mut labels: Vec<String> = all.iter().map(ControllerKind::label).collect();
+        for (k, label) in all.iter().zip(&labels) {
+            assert_eq!(ControllerKind::parse(label, 1).unwrap(), *k, "{label}");
+            assert!(k.family().is_some(), "{label}");
+            assert_eq!(all[k.index()], *k);
+        }
+        labels.sort();
+        labels.dedup();
+        assert_eq!(labels.len(), all.len(), "two controllers share a label");
+        // The default lists are the registry's.
+        assert_eq!(
+            ControllerKind::parse_list(&ControllerKind::all_list(), 1).unwrap(),
+            all
+        );
+        let one_each = ControllerKind::parse_list(&ControllerKind::one_of_each_list(), 3).unwrap();
+        assert_eq!(one_each.len(), CONTROLLER_FAMILIES.len());
+        assert!(one_each.contains(&ControllerKind::Fixed(2)));
+        assert_eq!(
+            ControllerKind::names(),
+            "switching, fixed, fixed:i (i = 1..6), independent or governed"
+        );
+    }
+
+    #[test]
+    fn a_name_outside_the_registry_or_an_axis_where_none_is_taken_is_refused() {
+        for (bad, says) in [
+            ("switched", "is not one of switching, fixed"),
+            ("fixed:7", "fixed master axis 7"),
+            ("fixed:x", "the axis after `fixed:`"),
+            ("governed:2", "governed takes no axis"),
+        ] {
+            let e = ControllerKind::parse(bad, 1).unwrap_err();
+            assert_eq!(e.key, "controller.kind");
+            assert!(e.reason.contains(says), "{bad}: {}", e.reason);
+        }
+        assert!(ControllerKind::parse_list("switching,independent:all", 1).is_err());
     }
 }

@@ -25,6 +25,8 @@ use std::sync::OnceLock;
 
 use plotters::prelude::*;
 
+use crate::controller::ControllerKind;
+
 /// The embedded text font.
 static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// Family name the font is registered under.
@@ -318,18 +320,11 @@ pub const COLOURS: [(u8, u8, u8); 10] = [
 ];
 
 /// One colour per controller label, the same in every figure of every report: the palette's
-/// first three for switching, independent and governed, the rest for the fixed masters by
-/// their axis.
+/// by the controller's place in the registry ([`ControllerKind::all`]), and its last colour
+/// (grey) for a label that is no controller's.
 pub fn controller_colour(label: &str) -> (u8, u8, u8) {
-    match label {
-        "switching" => COLOURS[1],
-        "independent" => COLOURS[0],
-        "governed" => COLOURS[2],
-        _ => {
-            let axis = label.bytes().last().map_or(0, |b| b.wrapping_sub(b'1')) as usize;
-            COLOURS[3 + axis % (COLOURS.len() - 3)]
-        }
-    }
+    let index = ControllerKind::parse(label, 1).map_or(COLOURS.len() - 1, |k| k.index());
+    COLOURS[index.min(COLOURS.len() - 1)]
 }
 
 /// Checks the data and returns the plot-space points per series.
@@ -595,23 +590,16 @@ mod tests {
     }
 
     #[test]
-    fn every_controller_has_its_own_colour() {
-        let labels = [
-            "switching",
-            "independent",
-            "governed",
-            "fixed:1",
-            "fixed:2",
-            "fixed:3",
-        ];
-        let mut colours: Vec<_> = labels
-            .iter()
-            .chain(&["fixed:4", "fixed:5", "fixed:6"])
-            .map(|l| controller_colour(l))
-            .collect();
+    fn every_registered_controller_has_its_own_colour_and_an_unknown_label_the_grey() {
+        let all = ControllerKind::all();
+        assert!(all.len() < COLOURS.len(), "the palette needs a colour more");
+        let mut colours: Vec<_> = all.iter().map(|k| controller_colour(&k.label())).collect();
         colours.sort();
         colours.dedup();
-        assert_eq!(colours.len(), 9);
+        assert_eq!(colours.len(), all.len());
+        let grey = controller_colour("no such controller");
+        assert_eq!(grey, COLOURS[COLOURS.len() - 1]);
+        assert!(!colours.contains(&grey));
     }
 
     #[test]

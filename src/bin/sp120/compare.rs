@@ -26,9 +26,7 @@ pub struct CompareArgs {
     /// The scenario (default: the built-in default scenario).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
-    /// Comma-separated controllers: switching, fixed (the config's fixed_master), fixed:i,
-    /// fixed:all (all six fixed masters), independent, governed.
-    #[arg(long, default_value = "switching,fixed:all,independent,governed")]
+    #[arg(long, default_value_t = ControllerKind::all_list(), help = ControllerKind::list_help())]
     pub controllers: String,
     /// Comma-separated control rates (Hz) for the rate study; none by default.
     #[arg(long)]

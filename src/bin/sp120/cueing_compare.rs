@@ -33,8 +33,7 @@ pub struct CueingCompareArgs {
     /// 0.158, 0.398, 1, 2.512, 6.31, 15.85).
     #[arg(long, value_name = "W,W,...")]
     pub omct_frequencies: Option<String>,
-    /// switching, fixed, fixed:i, independent or governed (default: the config's).
-    #[arg(long)]
+    #[arg(long, help = sp120::controller::ControllerKind::help("the config's"))]
     pub controller: Option<String>,
     /// What to drive: plant (the config's [plant], rapier by default), emulated or ideal.
     #[arg(long, default_value = "plant", value_parser = ["plant", "emulated", "ideal"])]

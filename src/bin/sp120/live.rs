@@ -22,8 +22,7 @@ pub struct LiveArgs {
     /// A scenario overlay on assets/sp120.toml (controller, plant, [cueing], [live]).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
-    /// switching, fixed, fixed:i (i = 1..6), independent or governed (default: the config's).
-    #[arg(long)]
+    #[arg(long, help = sp120::controller::ControllerKind::help("the config's"))]
     pub controller: Option<String>,
     /// M: plan each cue M control periods late, so the ECAM sees M periods ahead (default:
     /// [live] lookahead_periods).
@@ -56,7 +55,7 @@ pub struct LiveArgs {
     #[arg(long, value_name = "M,M,...")]
     pub lookaheads: Option<String>,
     /// The controllers of --lookaheads.
-    #[arg(long, default_value = "switching,fixed,independent,governed")]
+    #[arg(long, default_value_t = sp120::controller::ControllerKind::one_of_each_list())]
     pub controllers: String,
     #[command(flatten)]
     pub model: ModelArgs,

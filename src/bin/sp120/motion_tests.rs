@@ -13,11 +13,10 @@ use crate::common::{write_atomic, ModelArgs};
 /// Arguments of `sp120 motion-tests`.
 #[derive(Debug, Args)]
 pub struct MotionTestsArgs {
-    /// The controller of every test but the turn-around bump (default: the config's).
-    #[arg(long)]
+    #[arg(long, help = format!("The controller of every test but the turn-around bump: {}", ControllerKind::help("the config's")))]
     pub controller: Option<String>,
     /// The controllers of the turn-around bump (`fixed:all`: the six fixed masters).
-    #[arg(long, default_value = "switching,fixed:all,independent,governed")]
+    #[arg(long, default_value_t = ControllerKind::all_list())]
     pub controllers: String,
     /// The frequencies of the frequency response (Hz), comma-separated.
     #[arg(long, value_name = "HZ,HZ,...")]

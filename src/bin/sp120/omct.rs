@@ -21,8 +21,7 @@ pub struct OmctArgs {
     /// A [cueing] preset (classical, gentle, mpc) or a TOML overlay file holding a [cueing] table.
     #[arg(long, value_name = "PRESET|FILE")]
     pub cueing: Option<String>,
-    /// switching, fixed, fixed:i, independent or governed (default: the config's).
-    #[arg(long)]
+    #[arg(long, help = sp120::controller::ControllerKind::help("the config's"))]
     pub controller: Option<String>,
     /// What to drive: plant (default), emulated, or ideal (sliders exactly where commanded: the
     /// cueing and the controller alone).

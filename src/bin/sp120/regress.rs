@@ -30,7 +30,7 @@ pub struct RegressArgs {
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
     /// With --update: comma-separated controllers, `fixed:all` for the six fixed masters
-    /// (default: the baseline's, or switching,fixed:all,independent,governed).
+    /// (default: the baseline's, or every controller).
     #[arg(long)]
     pub controllers: Option<String>,
     /// With --update: a run length in seconds, stored in the baseline.
@@ -103,7 +103,7 @@ pub fn run(args: &RegressArgs) -> anyhow::Result<()> {
                 .map(|r| r.controller.clone())
                 .collect::<Vec<_>>()
                 .join(","),
-            (None, None) => "switching,fixed:all,independent,governed".into(),
+            (None, None) => ControllerKind::all_list(),
         };
         let kinds = ControllerKind::parse_list(&labels, 1)?;
         let mut baseline = Baseline::new(&source, &toml_text, duration_s);

@@ -19,8 +19,7 @@ pub struct RunArgs {
     /// assets/scenarios/chichi.toml, which reads its records from assets/ground_motions/).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
-    /// switching, fixed, fixed:i (i = 1..6), independent or governed (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, help = sp120::controller::ControllerKind::help("the scenario's"))]
     pub controller: Option<String>,
     /// The plant: rapier or model (default: the scenario's).
     #[arg(long)]
@@ -254,7 +253,8 @@ pub fn backend_choice(
                 anyhow::bail!("this sp120 was built without the `ethercat` feature");
             }
         }
-        _ => BackendChoice::Plant,
+        "plant" => BackendChoice::Plant,
+        other => anyhow::bail!("--backend {other}: not plant, emulated or ethercat"),
     })
 }
 

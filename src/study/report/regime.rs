@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::figures::{drawing, CellRuns, Stat};
+use crate::controller::ControllerKind;
 use crate::report::heatmap::{write_png, HeatCell, HeatMap, Panel};
 use crate::study::StudyError;
 
@@ -43,8 +44,17 @@ fn others(axes: &[(String, String)], varying: &[String]) -> Vec<(String, String)
         .collect()
 }
 
-/// Writes `regime_<controller>.png` for every controller that is neither a fixed master nor
-/// independent tracking, when the study varies the force limit and the amplitude fraction.
+/// Whether `label` is a controller of a family the others are compared against (a fixed
+/// master, independent tracking: [`crate::controller::ControllerFamily::comparator`]).
+fn is_comparator(label: &str) -> bool {
+    ControllerKind::parse(label, 1)
+        .ok()
+        .and_then(|k| k.family())
+        .is_some_and(|f| f.comparator)
+}
+
+/// Writes `regime_<controller>.png` for every controller that is not a comparator (neither a
+/// fixed master nor independent tracking), when the study varies the force limit and the amplitude fraction.
 pub(super) fn write(
     stats: &[Stat],
     cells: &[CellRuns],
@@ -89,7 +99,7 @@ pub(super) fn write(
     let mut controllers: Vec<&str> = stats
         .iter()
         .map(|s| s.controller.as_str())
-        .filter(|c| !c.starts_with("fixed") && *c != "independent")
+        .filter(|c| !is_comparator(c))
         .collect();
     controllers.sort();
     controllers.dedup();
