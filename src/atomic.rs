@@ -192,6 +192,19 @@ where
     }
 }
 
+/// Writes `value` as pretty-printed JSON to `dest` atomically; a value that does not
+/// serialise is an error (its cause kept) and leaves nothing written, never an empty file.
+pub fn write_json<T: serde::Serialize + ?Sized>(
+    dest: &Path,
+    value: &T,
+) -> Result<(), AtomicWriteError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| AtomicWriteError {
+        path: dest.to_path_buf(),
+        source: std::io::Error::from(e),
+    })?;
+    write(dest, text.as_bytes())
+}
+
 /// Writes `bytes` to `dest` atomically, creating its directory first.
 pub fn write(dest: &Path, bytes: &[u8]) -> Result<(), AtomicWriteError> {
     let dir = parent(dest);
@@ -231,6 +244,27 @@ mod tests {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .filter(|n| n.contains(".tmp"))
             .collect()
+    }
+
+    #[test]
+    fn a_value_json_cannot_hold_is_an_error_naming_the_file_and_writes_nothing() {
+        let dir = scratch("json");
+        let dest = dir.join("baseline.json");
+        std::fs::write(&dest, "the old baseline").unwrap();
+        // JSON object keys must be strings: a map keyed by pairs does not serialise.
+        let bad: std::collections::BTreeMap<(u8, u8), u8> = [((1, 2), 3)].into();
+        let e = write_json(&dest, &bad).unwrap_err();
+        assert_eq!(e.path, dest);
+        assert!(
+            e.source.to_string().contains("key must be a string"),
+            "{}",
+            e.source
+        );
+        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "the old baseline");
+        assert!(leftovers(&dir).is_empty());
+        write_json(&dest, &[1, 2]).unwrap();
+        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "[\n  1,\n  2\n]");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

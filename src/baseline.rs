@@ -135,8 +135,7 @@ impl Baseline {
 
     /// Writes the baseline as JSON, atomically.
     pub fn write(&self, path: &Path) -> Result<(), crate::atomic::AtomicWriteError> {
-        let text = serde_json::to_string_pretty(self).unwrap_or_default();
-        crate::atomic::write(path, text.as_bytes())
+        crate::atomic::write_json(path, self)
     }
 
     /// Whether it was written by another version of sp120 (its numbers may differ for that

@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::MotionTestsReport;
-use crate::backend::RERUNNABLE as BACKENDS;
+use crate::backend::BackendKind;
 use crate::config::{Config, ConfigError};
 
 /// Errors of a baseline file.
@@ -30,9 +30,9 @@ pub enum MotionBaselineError {
         /// What serde or the check said.
         message: String,
     },
-    /// It names a backend that is not one of [`BACKENDS`]: rerun on another, it would check
+    /// It names a backend that is not one of [`BackendKind::rerunnable_names`]: rerun on another, it would check
     /// nothing it recorded.
-    #[error("motion-tests baseline {path}: field `{field}` is `{value}`, not a known backend ({known})", known = BACKENDS.join(", "))]
+    #[error("motion-tests baseline {path}: field `{field}` is `{value}`, not a known backend ({known})", known = BackendKind::rerunnable_names().join(", "))]
     Backend {
         /// The file.
         path: String,
@@ -99,7 +99,7 @@ pub struct MotionTestsBaseline {
     pub version: String,
     /// The resolved configuration as TOML: as an overlay it reproduces the runs.
     pub config_toml: String,
-    /// The backend (one of [`BACKENDS`]).
+    /// The backend (one of [`BackendKind::rerunnable_names`]).
     pub backend: String,
     /// How far the figures may move.
     pub tolerances: Tolerances,
@@ -139,7 +139,7 @@ impl MotionTestsBaseline {
         if b.kind != "motion-tests" {
             return Err(parse(format!("kind is `{}`, not `motion-tests`", b.kind)));
         }
-        if !BACKENDS.contains(&b.backend.as_str()) {
+        if !BackendKind::parse(&b.backend).is_some_and(BackendKind::rerunnable) {
             return Err(MotionBaselineError::Backend {
                 path: path.display().to_string(),
                 field: "backend",
@@ -186,8 +186,7 @@ impl MotionTestsBaseline {
 
     /// Writes it atomically.
     pub fn write(&self, path: &Path) -> Result<(), crate::atomic::AtomicWriteError> {
-        let text = serde_json::to_string_pretty(self).unwrap_or_default();
-        crate::atomic::write(path, text.as_bytes())
+        crate::atomic::write_json(path, self)
     }
 
     /// The configuration it was run on.

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::{OmctPoint, OmctTest};
 use crate::config::{Config, ConfigError};
 
-pub use crate::backend::RERUNNABLE as BACKENDS;
+use crate::backend::BackendKind;
 
 /// Errors of a baseline file.
 #[derive(Debug, thiserror::Error)]
@@ -31,9 +31,9 @@ pub enum OmctBaselineError {
         /// What serde or the check said.
         message: String,
     },
-    /// It names a backend that is not one of [`BACKENDS`]: rerun on another, it would check
+    /// It names a backend that is not one of [`BackendKind::rerunnable_names`]: rerun on another, it would check
     /// nothing it recorded.
-    #[error("OMCT baseline {path}: field `{field}` is `{value}`, not a known backend ({known})", known = BACKENDS.join(", "))]
+    #[error("OMCT baseline {path}: field `{field}` is `{value}`, not a known backend ({known})", known = BackendKind::rerunnable_names().join(", "))]
     Backend {
         /// The file.
         path: String,
@@ -64,7 +64,7 @@ pub struct OmctBaseline {
     pub config_toml: String,
     /// The controller (`switching`, `fixed:i`, ...).
     pub controller: String,
-    /// The backend (one of [`BACKENDS`]).
+    /// The backend (one of [`BackendKind::rerunnable_names`]).
     pub backend: String,
     /// How far a gain may move, as a fraction of the baseline's.
     pub gain_tolerance: f64,
@@ -120,7 +120,7 @@ impl OmctBaseline {
         if b.kind != "omct" {
             return Err(parse(format!("kind is `{}`, not `omct`", b.kind)));
         }
-        if !BACKENDS.contains(&b.backend.as_str()) {
+        if !BackendKind::parse(&b.backend).is_some_and(BackendKind::rerunnable) {
             return Err(OmctBaselineError::Backend {
                 path: path.display().to_string(),
                 field: "backend",
@@ -150,8 +150,7 @@ impl OmctBaseline {
 
     /// Writes it atomically.
     pub fn write(&self, path: &Path) -> Result<(), crate::atomic::AtomicWriteError> {
-        let text = serde_json::to_string_pretty(self).unwrap_or_default();
-        crate::atomic::write(path, text.as_bytes())
+        crate::atomic::write_json(path, self)
     }
 
     /// The configuration it was run on.
