@@ -196,3 +196,39 @@ fn every_registered_controller_is_in_every_help_text_and_default_list() {
         );
     }
 }
+
+#[test]
+fn every_registered_backend_is_offered_where_it_can_run() {
+    use sp120::backend::BackendKind;
+    // clap lists the possible values as `[possible values: a, b, c]`.
+    let offered = |command: &str| -> Vec<String> {
+        let text = help(&[command])
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        let at = text
+            .find("--backend")
+            .unwrap_or_else(|| panic!("{command}: no --backend"));
+        let rest = &text[at..];
+        let list = rest
+            .split("[possible values: ")
+            .nth(1)
+            .and_then(|r| r.split(']').next())
+            .unwrap_or_else(|| panic!("{command}: --backend lists no values"));
+        list.split(", ").map(str::to_string).collect()
+    };
+    for command in ["run", "live"] {
+        assert_eq!(offered(command), BackendKind::names(), "{command}");
+    }
+    for command in ["omct", "motion-tests", "cueing-compare"] {
+        assert_eq!(
+            offered(command),
+            BackendKind::rerunnable_names(),
+            "{command}"
+        );
+    }
+    for k in BackendKind::ALL {
+        assert_eq!(BackendKind::parse(k.name()), Some(k));
+    }
+    assert!(!BackendKind::rerunnable_names().contains(&"ethercat"));
+}

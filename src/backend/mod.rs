@@ -19,9 +19,63 @@ mod lifecycle;
 
 pub use lifecycle::{Lifecycle, LifecycleMachine};
 
-/// The backends a measurement recorded in a baseline file can be rerun on without hardware
-/// (an EtherCAT bus needs its drives): the names the OMCT and motion-test baselines accept.
-pub const RERUNNABLE: [&str; 3] = ["plant", "emulated", "ideal"];
+/// Every kind of backend a run can drive, by its `--backend` name: the one list the command
+/// line, the baselines and the comparison read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackendKind {
+    /// The simulated plant of `[plant] kind`.
+    Plant,
+    /// In-process emulated CiA 402 drives.
+    Emulated,
+    /// Sliders exactly where commanded: the controller and the motion alone.
+    Ideal,
+    /// CiA 402 drives on an EtherCAT bus: a network interface and its drives.
+    Ethercat,
+}
+
+impl BackendKind {
+    /// Every kind, in the order of help texts.
+    pub const ALL: [Self; 4] = [Self::Plant, Self::Emulated, Self::Ideal, Self::Ethercat];
+
+    /// Its `--backend` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Plant => "plant",
+            Self::Emulated => "emulated",
+            Self::Ideal => "ideal",
+            Self::Ethercat => "ethercat",
+        }
+    }
+
+    /// The kind named `name`.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// Whether a measurement on it can be rerun without hardware (an EtherCAT bus needs its
+    /// drives): what the OMCT and motion-test baselines, the comparison and the many-run
+    /// commands accept.
+    pub fn rerunnable(self) -> bool {
+        match self {
+            Self::Plant | Self::Emulated | Self::Ideal => true,
+            Self::Ethercat => false,
+        }
+    }
+
+    /// Every name.
+    pub fn names() -> Vec<&'static str> {
+        Self::ALL.iter().map(|k| k.name()).collect()
+    }
+
+    /// The names of the rerunnable ones.
+    pub fn rerunnable_names() -> Vec<&'static str> {
+        Self::ALL
+            .iter()
+            .filter(|k| k.rerunnable())
+            .map(|k| k.name())
+            .collect()
+    }
+}
 
 use crate::axis::{AxisCommands, AxisStates};
 use crate::kinematics::Pose;

@@ -245,8 +245,8 @@ pub enum CompareError {
         #[source]
         source: crate::settings::InvalidSetting,
     },
-    /// A backend that is not one of plant, emulated, ideal.
-    #[error("backend `{name}` is not one of plant, emulated, ideal")]
+    /// A backend that is not a rerunnable one ([`crate::backend::BackendKind::rerunnable`]).
+    #[error("backend `{name}` is not one of {}", crate::backend::BackendKind::rerunnable_names().join(", "))]
     Backend {
         /// As given.
         name: String,

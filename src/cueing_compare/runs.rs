@@ -58,17 +58,17 @@ pub(super) struct Plan {
 }
 
 fn backend(name: &str) -> Result<BackendChoice, CompareError> {
-    Ok(match name {
-        "plant" => BackendChoice::Plant,
-        "ideal" => BackendChoice::Ideal,
-        "emulated" => BackendChoice::Emulated(
+    use crate::backend::BackendKind;
+    let refused = || CompareError::Backend {
+        name: crate::input::escape_controls(name),
+    };
+    Ok(match BackendKind::parse(name).ok_or_else(refused)? {
+        BackendKind::Plant => BackendChoice::Plant,
+        BackendKind::Ideal => BackendChoice::Ideal,
+        BackendKind::Emulated => BackendChoice::Emulated(
             crate::backend::drives::DriveDescription::shipped().map_err(CompareError::Drives)?,
         ),
-        other => {
-            return Err(CompareError::Backend {
-                name: crate::input::escape_controls(other),
-            })
-        }
+        BackendKind::Ethercat => return Err(refused()),
     })
 }
 

@@ -36,7 +36,7 @@ pub struct CueingCompareArgs {
     #[arg(long, help = sp120::controller::ControllerKind::help("the config's"))]
     pub controller: Option<String>,
     /// What to drive: plant (the config's [plant], rapier by default), emulated or ideal.
-    #[arg(long, default_value = "plant", value_parser = ["plant", "emulated", "ideal"])]
+    #[arg(long, default_value = "plant", value_parser = clap::builder::PossibleValuesParser::new(sp120::backend::BackendKind::rerunnable_names()))]
     pub backend: String,
     /// Threads (default: all cores).
     #[arg(long)]

@@ -38,8 +38,8 @@ pub struct LiveArgs {
     /// Pace a csv: source by the wall clock; network sources are always paced.
     #[arg(long)]
     pub realtime: bool,
-    /// What to drive: plant (default), emulated or ethercat, as for `sp120 run`.
-    #[arg(long, default_value = "plant", value_parser = ["plant", "emulated", "ethercat"])]
+    /// What to drive: plant (default), emulated, ideal or ethercat, as for `sp120 run`.
+    #[arg(long, default_value = "plant", value_parser = clap::builder::PossibleValuesParser::new(sp120::backend::BackendKind::names()))]
     pub backend: String,
     /// The EtherCAT network interface (with --backend ethercat).
     #[arg(long, value_name = "IFACE")]

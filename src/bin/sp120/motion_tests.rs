@@ -22,7 +22,7 @@ pub struct MotionTestsArgs {
     #[arg(long, value_name = "HZ,HZ,...")]
     pub frequencies: Option<String>,
     /// What to drive: plant (default), emulated or ideal.
-    #[arg(long, default_value = "plant", value_parser = sp120::omct::baseline::BACKENDS)]
+    #[arg(long, default_value = "plant", value_parser = clap::builder::PossibleValuesParser::new(sp120::backend::BackendKind::rerunnable_names()))]
     pub backend: String,
     /// Write the plots (PNG) into this directory.
     #[arg(long, value_name = "DIR")]

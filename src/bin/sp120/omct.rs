@@ -25,7 +25,7 @@ pub struct OmctArgs {
     pub controller: Option<String>,
     /// What to drive: plant (default), emulated, or ideal (sliders exactly where commanded: the
     /// cueing and the controller alone).
-    #[arg(long, default_value = "plant", value_parser = omct::baseline::BACKENDS)]
+    #[arg(long, default_value = "plant", value_parser = clap::builder::PossibleValuesParser::new(sp120::backend::BackendKind::rerunnable_names()))]
     pub backend: String,
     /// M: the live look-ahead in periods (default: [live] lookahead_periods).
     #[arg(long, value_name = "M")]
@@ -116,16 +116,17 @@ fn check_baseline(
     Ok(())
 }
 
-/// The backend `--backend` (or a baseline) names: one of [`omct::baseline::BACKENDS`].
+/// The backend `--backend` (or a baseline) names: a rerunnable one
+/// ([`sp120::backend::BackendKind::rerunnable`]).
 pub fn backend(name: &str) -> anyhow::Result<sp120::scenario::BackendChoice> {
-    Ok(match name {
-        "ideal" => sp120::scenario::BackendChoice::Ideal,
-        "plant" | "emulated" => crate::run::backend_choice(name, &None, &None)?,
-        other => anyhow::bail!(
-            "backend `{other}` is not one of {}",
-            omct::baseline::BACKENDS.join(", ")
+    use sp120::backend::BackendKind;
+    match BackendKind::parse(name) {
+        Some(k) if k.rerunnable() => crate::run::backend_choice(name, &None, &None),
+        _ => anyhow::bail!(
+            "backend `{name}` is not one of {}",
+            BackendKind::rerunnable_names().join(", ")
         ),
-    })
+    }
 }
 
 fn jobs(args: &OmctArgs) -> usize {

@@ -1,5 +1,6 @@
 //! `sp120 run`: one closed-loop run of a scenario, headless.
 
+use sp120::backend::BackendKind;
 use std::path::PathBuf;
 
 use clap::Args;
@@ -35,8 +36,9 @@ pub struct RunArgs {
     #[arg(long)]
     pub rate: Option<f64>,
     /// What to drive: plant (the simulated plant, default), emulated (in-process CiA 402
-    /// drives) or ethercat (the drives on the bus at --interface).
-    #[arg(long, default_value = "plant", value_parser = ["plant", "emulated", "ethercat"])]
+    /// drives), ideal (sliders exactly where commanded) or ethercat (the drives on the bus at
+    /// --interface).
+    #[arg(long, default_value = "plant", value_parser = clap::builder::PossibleValuesParser::new(BackendKind::names()))]
     pub backend: String,
     /// The EtherCAT network interface (with --backend ethercat), e.g. eth1.
     #[arg(long, value_name = "IFACE")]
@@ -231,12 +233,19 @@ pub fn backend_choice(
             None => DriveDescription::shipped()?,
         })
     };
-    if interface.is_some() && backend != "ethercat" {
+    let Some(kind) = BackendKind::parse(backend) else {
+        anyhow::bail!(
+            "--backend {backend}: not one of {}",
+            BackendKind::names().join(", ")
+        );
+    };
+    if interface.is_some() && kind != BackendKind::Ethercat {
         anyhow::bail!("--interface is only used with --backend ethercat");
     }
-    Ok(match backend {
-        "emulated" => BackendChoice::Emulated(drives()?),
-        "ethercat" => {
+    Ok(match kind {
+        BackendKind::Emulated => BackendChoice::Emulated(drives()?),
+        BackendKind::Ideal => BackendChoice::Ideal,
+        BackendKind::Ethercat => {
             let Some(interface) = interface.clone() else {
                 anyhow::bail!("--backend ethercat needs --interface IFACE (see `sp120 drives`)");
             };
@@ -253,8 +262,7 @@ pub fn backend_choice(
                 anyhow::bail!("this sp120 was built without the `ethercat` feature");
             }
         }
-        "plant" => BackendChoice::Plant,
-        other => anyhow::bail!("--backend {other}: not plant, emulated or ethercat"),
+        BackendKind::Plant => BackendChoice::Plant,
     })
 }
 
