@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 pub mod baseline;
 pub mod plots;
+mod procedures;
 pub mod record;
 pub mod table;
 
@@ -405,7 +406,6 @@ pub fn run_motion_tests(
 ) -> Result<MotionTestsReport, MotionTestError> {
     check_frequencies(config, options)?;
     let platform = Arc::new(platform.clone());
-    let t = config.run.control_period_s;
     let kind = match options.controller {
         Some(k) => k,
         None => config
@@ -418,162 +418,17 @@ pub fn run_motion_tests(
                 )),
             })?,
     };
-    let b = &options.backend;
-
     let responses = frequency_response(config, &platform, options, kind, stop)?;
-
-    // Turn-around bump, every controller.
-    let hz = 0.1;
-    let turn = sinusoid(&platform, PoseAxis::X, 0.05, hz, 1.0 + 2.0 / hz);
-    let turn_around = crate::par::map_ordered(&options.bump_controllers, options.jobs, |&k| {
-        let trace = run(
-            config,
-            &platform,
-            &turn,
-            k,
-            b,
-            &format!("turn-around ({})", k.label()),
-            stop,
-        )?;
-        let (ap, aa) = (accel(&trace.planned, 0, t), accel(&trace.actual, 0, t));
-        // Reversals of the planned velocity after the ramp: sin(w t) has its extremes at
-        // t = (n + 1/2) / (2 f).
-        let reversals: Vec<f64> = (0..)
-            .map(|n| (n as f64 + 0.5) / (2.0 * hz))
-            .take_while(|r| *r < turn.duration_s() - 0.5)
-            .filter(|r| *r > 1.5)
-            .collect();
-        let (mut bump, mut elsewhere, mut worst_at) = (0.0f64, 0.0f64, 0.0);
-        for (j, (p, a)) in ap.iter().zip(&aa).enumerate() {
-            let tj = (j + 1) as f64 * t;
-            if tj < 1.5 {
-                continue;
-            }
-            let d = (a - p).abs();
-            if reversals.iter().any(|r| (tj - r).abs() <= 0.25) {
-                if d > bump {
-                    bump = d;
-                    worst_at = tj;
-                }
-            } else {
-                elsewhere = elsewhere.max(d);
-            }
-        }
-        let trace = ap
-            .iter()
-            .zip(&aa)
-            .enumerate()
-            .map(|(j, (p, a))| ((j + 1) as f64 * t, *p, *a))
-            .filter(|(tj, _, _)| (tj - worst_at).abs() <= 1.0)
-            .collect();
-        Ok(TurnAround {
-            controller: k.label(),
-            bump_m_s2: bump,
-            elsewhere_m_s2: elsewhere,
-            trace,
-        })
-    })
-    .into_iter()
-    .collect::<Result<Vec<_>, MotionTestError>>()?;
-
-    // Leg balance on a pure heave.
-    let hz = 0.5;
-    let heave = sinusoid(&platform, PoseAxis::Z, 0.02, hz, 2.0 + 4.0 / hz);
-    let trace = run(config, &platform, &heave, kind, b, "leg balance", stop)?;
-    let w = std::f64::consts::TAU * hz;
-    let first = (2.0 / t).ceil() as usize;
-    let mut amps = Vec::new();
-    let mut phases = Vec::new();
-    for i in 0..AXES {
-        let column = |rows: &[[f64; AXES]]| -> Vec<(f64, f64)> {
-            rows.iter()
-                .enumerate()
-                .skip(first)
-                .map(|(k, r)| (k as f64 * t, r[i]))
-                .collect()
-        };
-        let short = || MotionTestError::Short("leg balance".into());
-        let m = fit(w, &column(&trace.sliders)).ok_or_else(short)?;
-        let p = fit(w, &column(&trace.planned_sliders)).ok_or_else(short)?;
-        let h = m.amplitude / p.amplitude;
-        amps.push(h.norm());
-        phases.push(h.arg().to_degrees());
-    }
-    let spread = |v: &[f64]| {
-        v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-            - v.iter().copied().fold(f64::INFINITY, f64::min)
-    };
-    let leg_balance = LegBalance {
-        amplitude_spread_percent: 100.0 * spread(&amps),
-        phase_spread_deg: spread(&phases),
-    };
-
-    // Repeatability: the same input twice.
-    let surge = sinusoid(&platform, PoseAxis::X, 0.01, 1.0, 6.0);
-    let one = run(
+    let bench = procedures::Bench {
         config,
-        &platform,
-        &surge,
-        kind,
-        b,
-        "repeatability (1)",
+        platform: &platform,
+        backend: &options.backend,
         stop,
-    )?;
-    let two = run(
-        config,
-        &platform,
-        &surge,
-        kind,
-        b,
-        "repeatability (2)",
-        stop,
-    )?;
-    let (a1, a2) = (accel(&one.actual, 0, t), accel(&two.actual, 0, t));
-    let worst = a1
-        .iter()
-        .zip(&a2)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
-    let repeatability_g = Limited::new(worst / crate::cueing::G, 0.05);
-
-    // Transport delay: an acceleration step.
-    let step = Step {
-        home: platform.cockpit.home.to_array(),
-        a: 0.5,
-        t0: 1.0,
-        tau: 0.2,
-        end: 3.0,
     };
-    let trace = run(config, &platform, &step, kind, b, "transport delay", stop)?;
-    let z0p = trace.planned[0][2];
-    let z0a = trace.actual[0][2];
-    let threshold = 1e-4;
-    // The crossing of the threshold, interpolated between the cycles either side of it.
-    let first_past = |rows: &[[f64; 6]], z0: f64| {
-        let k = rows.iter().position(|r| (r[2] - z0).abs() > threshold)?;
-        let (a, b) = ((rows[k.max(1) - 1][2] - z0).abs(), (rows[k][2] - z0).abs());
-        let frac = if b > a {
-            (threshold - a) / (b - a)
-        } else {
-            1.0
-        };
-        Some((k as f64 - 1.0 + frac.clamp(0.0, 1.0)) * t)
-    };
-    let delay = match (
-        first_past(&trace.planned, z0p),
-        first_past(&trace.actual, z0a),
-    ) {
-        (Some(p), Some(a)) => a - p,
-        _ => f64::INFINITY,
-    };
-    let step_trace = trace
-        .planned
-        .iter()
-        .zip(&trace.actual)
-        .enumerate()
-        .map(|(k, (p, a))| (k as f64 * t, p[2] - z0p, a[2] - z0a))
-        .collect();
-
+    let turn_around = procedures::turn_around(&bench, &options.bump_controllers, options.jobs)?;
+    let leg_balance = procedures::leg_balance(&bench, kind)?;
+    let repeatability_g = procedures::repeatability(&bench, kind)?;
+    let (delay, step_trace) = procedures::transport_delay(&bench, kind)?;
     Ok(MotionTestsReport {
         controller: kind.label(),
         frequency_response: responses,

@@ -12,6 +12,7 @@
 mod nesting;
 mod urdf;
 mod urdf_checks;
+mod urdf_slider;
 
 use serde::Deserialize;
 

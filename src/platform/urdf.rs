@@ -20,14 +20,15 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
-use super::{Cockpit, Guideway, Link, Platform, Slider, AXES};
+use super::urdf_slider::{build_slider, Shared, SliderContext};
+use super::{Cockpit, Link, Platform, Slider, AXES};
 use crate::platform::PlatformSettings;
 use crate::pose::Pose;
 
 /// How far an assembled joint may be from closing at home before the file is rejected (m).
-const ASSEMBLY_TOLERANCE_M: f64 = 1e-6;
+pub(super) const ASSEMBLY_TOLERANCE_M: f64 = 1e-6;
 
 /// Errors from loading the platform model.
 #[derive(Debug, thiserror::Error)]
@@ -86,9 +87,9 @@ impl Ctx<'_> {
 pub(super) struct Closure {
     pub(super) name: String,
     pub(super) parent_link: String,
-    parent_xyz: Vector3<f64>,
+    pub(super) parent_xyz: Vector3<f64>,
     pub(super) child_link: String,
-    child_xyz: Vector3<f64>,
+    pub(super) child_xyz: Vector3<f64>,
 }
 
 pub(super) fn build(
@@ -146,23 +147,23 @@ pub(super) fn build(
     };
     let cockpit_pose = tree.home_pose(&cockpit_name, &ctx)?;
 
-    let mut guideways: Vec<Guideway> = Vec::new();
-    let mut upper_joints: Vec<Point3<f64>> = Vec::new();
     let mut sliders: Vec<Slider> = Vec::with_capacity(AXES);
+    let around = SliderContext {
+        robot: &robot,
+        tree: &tree,
+        closures: &closures,
+        cockpit_name: &cockpit_name,
+        cockpit_pose: &cockpit_pose,
+        ctx: &ctx,
+    };
+    let mut shared = Shared::default();
     for joint in &prismatic {
-        let slider = build_slider(
-            joint,
-            &robot,
-            &tree,
-            &closures,
-            &cockpit_name,
-            &cockpit_pose,
-            &mut guideways,
-            &mut upper_joints,
-            &ctx,
-        )?;
-        sliders.push(slider);
+        sliders.push(build_slider(joint, &around, &mut shared)?);
     }
+    let Shared {
+        guideways,
+        upper_joints,
+    } = shared;
     let sliders: [Slider; AXES] = sliders
         .try_into()
         .map_err(|_| ctx.err("robot", "slider count changed while loading"))?;
@@ -203,147 +204,7 @@ pub(super) fn build(
     })
 }
 
-#[allow(clippy::too_many_arguments)]
-fn build_slider(
-    joint: &urdf_rs::Joint,
-    robot: &urdf_rs::Robot,
-    tree: &Tree,
-    closures: &[Closure],
-    cockpit_name: &str,
-    cockpit_pose: &Isometry3<f64>,
-    guideways: &mut Vec<Guideway>,
-    upper_joints: &mut Vec<Point3<f64>>,
-    ctx: &Ctx,
-) -> Result<Slider, UrdfError> {
-    let jname = format!("joint {}", joint.name);
-    let origin = pose_of(&joint.origin);
-    let axis = origin.rotation * vec3(&joint.axis.xyz);
-    if (axis.normalize() - Vector3::y()).norm() > 1e-9 {
-        return Err(ctx.err(&jname, "the rail axis must be the guideway link's +y axis"));
-    }
-    let t = origin.translation.vector;
-    if t.x.abs() > 1e-12 || t.z.abs() > 1e-12 {
-        return Err(ctx.err(
-            &jname,
-            "the slider origin must lie on the guideway's y axis",
-        ));
-    }
-    let home_m = t.y;
-    let limit = &joint.limit;
-    if !(limit.lower < limit.upper) || !limit.lower.is_finite() || !limit.upper.is_finite() {
-        return Err(ctx.err(
-            &jname,
-            "needs a <limit> with lower < upper (the limit switches)",
-        ));
-    }
-    if !(limit.effort > 0.0) || !(limit.velocity > 0.0) {
-        return Err(ctx.err(
-            &jname,
-            "needs positive effort (N) and velocity (m/s) limits",
-        ));
-    }
-
-    let guideway_name = &joint.parent.link;
-    let gpose = tree.home_pose(guideway_name, ctx)?;
-    let guideway = match guideways.iter().position(|g| &g.name == guideway_name) {
-        Some(k) => k,
-        None => {
-            guideways.push(Guideway {
-                name: guideway_name.clone(),
-                origin_base: Point3::from(gpose.translation.vector),
-                rotation_base: gpose.rotation.to_rotation_matrix(),
-            });
-            guideways.len() - 1
-        }
-    };
-
-    // The closure whose link hangs from this slider.
-    let slider_link = &joint.child.link;
-    let closure = closures
-        .iter()
-        .find(|c| tree.has_ancestor(&c.parent_link, slider_link))
-        .ok_or_else(|| ctx.err(&jname, "no <loop_closure> link hangs from this slider"))?;
-    let cname = format!("loop_closure {}", closure.name);
-    if closure.child_link != cockpit_name {
-        return Err(ctx.err(
-            &cname,
-            "all loop closures must end on the same cockpit link",
-        ));
-    }
-    tree.check_swing_chain(&closure.parent_link, slider_link, ctx)?;
-
-    // Lower joint centre = the link frame's origin, measured in S_k and referred to p = 0.
-    let link_pose = tree.home_pose(&closure.parent_link, ctx)?;
-    let lower_at_home = gpose.inverse() * Point3::from(link_pose.translation.vector);
-    let lower_joint_guideway = lower_at_home.coords - home_m * Vector3::y();
-    let length_m = closure.parent_xyz.norm();
-    if !(length_m > 0.0) {
-        return Err(ctx.err(
-            &cname,
-            "the link's upper joint must be away from its lower joint",
-        ));
-    }
-
-    // The home assembly must close.
-    let end_base = link_pose * Point3::from(closure.parent_xyz);
-    let q_base = cockpit_pose * Point3::from(closure.child_xyz);
-    let gap = (end_base - q_base).norm();
-    if gap > ASSEMBLY_TOLERANCE_M {
-        return Err(ctx.err(
-            &cname,
-            format!("is not assembled at zero joint coordinates: the joint centres are {gap:.3e} m apart"),
-        ));
-    }
-
-    let q_cockpit = Point3::from(closure.child_xyz);
-    let upper_joint = match upper_joints
-        .iter()
-        .position(|q| (q - q_cockpit).norm() < 1e-9)
-    {
-        Some(k) => k,
-        None => {
-            upper_joints.push(q_cockpit);
-            upper_joints.len() - 1
-        }
-    };
-
-    // The branch follows from where the slider sits relative to the upper joint at home.
-    let q_guideway = gpose.inverse() * q_base;
-    let branch = if home_m + lower_joint_guideway.y > q_guideway.y {
-        1.0
-    } else {
-        -1.0
-    };
-    // So does the side of the guideway's plane the upper joint is on (the assembly mode).
-    let rise = q_guideway.z - lower_joint_guideway.z;
-    if rise.abs() < ASSEMBLY_TOLERANCE_M {
-        return Err(ctx.err(
-            &cname,
-            "has its upper joint in its guideway's plane at home, so the assembly mode is undefined".to_string(),
-        ));
-    }
-    let assembly_side = rise.signum();
-
-    let link = build_link(robot, &closure.parent_link, length_m, ctx)?;
-    let moving_mass_kg = tree.chain_mass(robot, slider_link, &closure.parent_link);
-    Ok(Slider {
-        name: slider_link.clone(),
-        joint: joint.name.clone(),
-        guideway,
-        home_m,
-        stroke_m: [home_m + limit.lower, home_m + limit.upper],
-        effort_rating_n: limit.effort,
-        velocity_rating_m_s: limit.velocity,
-        lower_joint_guideway,
-        upper_joint,
-        branch,
-        assembly_side,
-        moving_mass_kg,
-        link,
-    })
-}
-
-fn build_link(
+pub(super) fn build_link(
     robot: &urdf_rs::Robot,
     name: &str,
     length_m: f64,
@@ -444,12 +305,12 @@ fn find_link<'a>(
         .ok_or_else(|| ctx.err(format!("link {name}"), "is referenced but not defined"))
 }
 
-fn vec3(v: &urdf_rs::Vec3) -> Vector3<f64> {
+pub(super) fn vec3(v: &urdf_rs::Vec3) -> Vector3<f64> {
     Vector3::new(v[0], v[1], v[2])
 }
 
 /// A URDF origin as an isometry (rpy is fixed-axis roll, pitch, yaw: R = Rz Ry Rx).
-fn pose_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
+pub(super) fn pose_of(p: &urdf_rs::Pose) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::from(vec3(&p.xyz)),
         UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
@@ -469,7 +330,7 @@ fn trailing_number(name: &str) -> u64 {
 }
 
 /// The kinematic tree at zero joint coordinates.
-struct Tree<'a> {
+pub(super) struct Tree<'a> {
     parent_joint: HashMap<&'a str, &'a urdf_rs::Joint>,
 }
 
@@ -490,7 +351,7 @@ impl<'a> Tree<'a> {
         Ok(Self { parent_joint })
     }
 
-    fn home_pose(&self, link: &str, ctx: &Ctx) -> Result<Isometry3<f64>, UrdfError> {
+    pub(super) fn home_pose(&self, link: &str, ctx: &Ctx) -> Result<Isometry3<f64>, UrdfError> {
         let mut pose = Isometry3::identity();
         let mut current = link;
         let mut depth = 0;
@@ -505,7 +366,7 @@ impl<'a> Tree<'a> {
         Ok(pose)
     }
 
-    fn has_ancestor(&self, link: &str, ancestor: &str) -> bool {
+    pub(super) fn has_ancestor(&self, link: &str, ancestor: &str) -> bool {
         let mut current = link;
         for _ in 0..1000 {
             if current == ancestor {
@@ -520,7 +381,12 @@ impl<'a> Tree<'a> {
     }
 
     /// The joints between a slider and its link must only rotate, about one centre.
-    fn check_swing_chain(&self, link: &str, slider: &str, ctx: &Ctx) -> Result<(), UrdfError> {
+    pub(super) fn check_swing_chain(
+        &self,
+        link: &str,
+        slider: &str,
+        ctx: &Ctx,
+    ) -> Result<(), UrdfError> {
         let mut current = link;
         while current != slider {
             let Some(j) = self.parent_joint.get(current) else {
@@ -545,7 +411,7 @@ impl<'a> Tree<'a> {
     }
 
     /// Mass of the slider and of the joint parts between it and the link (excluded).
-    fn chain_mass(&self, robot: &urdf_rs::Robot, slider: &str, link: &str) -> f64 {
+    pub(super) fn chain_mass(&self, robot: &urdf_rs::Robot, slider: &str, link: &str) -> f64 {
         let mass = |name: &str| {
             robot
                 .links

@@ -196,110 +196,121 @@ fn format_value(v: f64) -> String {
     }
 }
 
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+fn draw_err(e: &dyn std::fmt::Display) -> PlotError {
+    PlotError::Draw(e.to_string())
+}
+
+/// Text of `size` centred on its anchor.
+fn centred(root: &Area<'_>, size: f64) -> TextStyle<'static> {
+    (FONT_FAMILY, size)
+        .into_font()
+        .into_text_style(root)
+        .pos(Pos::new(HPos::Center, VPos::Center))
+}
+
 fn draw(map: &HeatMap, path: &Path) -> Result<(), PlotError> {
-    let err = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
     let cols = map.columns.min(map.panels.len());
     let rows = map.panels.len().div_ceil(cols);
     let (pw, ph) = map.panel_px;
     let (width, height) = (pw * cols as u32 + 40, ph * rows as u32 + 150);
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let font = |size: f64| (FONT_FAMILY, size).into_font();
-    let centred = |size: f64| {
-        font(size)
-            .into_text_style(&root)
-            .pos(Pos::new(HPos::Center, VPos::Center))
-    };
+    root.fill(&WHITE).map_err(|e| draw_err(&e))?;
     root.draw(&Text::new(
         map.title.clone(),
         (width as i32 / 2, 22),
-        centred(22.0),
+        centred(&root, 22.0),
     ))
-    .map_err(|e| err(&e))?;
-    let (nx, ny) = (map.x_ticks.len() as i32, map.y_ticks.len() as i32);
+    .map_err(|e| draw_err(&e))?;
     for (k, panel) in map.panels.iter().enumerate() {
-        let (ox, oy) = (
+        let origin = (
             20 + (k % cols) as i32 * pw as i32,
             50 + (k / cols) as i32 * ph as i32,
         );
-        // The grid's box inside the panel: room for the y ticks on the left, the x ticks and
-        // the axis label below, the panel title above.
-        let (gx0, gy0) = (ox + 96, oy + 34);
-        let (gx1, gy1) = (ox + pw as i32 - 16, oy + ph as i32 - 60);
-        let (cw, ch) = ((gx1 - gx0) / nx, (gy1 - gy0) / ny);
-        root.draw(&Text::new(
-            panel.title.clone(),
-            ((gx0 + gx1) / 2, oy + 16),
-            centred(17.0),
-        ))
-        .map_err(|e| err(&e))?;
-        for (i, cell) in panel.cells.iter().enumerate() {
-            let (ix, iy) = (i as i32 % nx, i as i32 / nx);
-            let x = gx0 + ix * cw;
-            let y = gy0 + (ny - 1 - iy) * ch;
-            let fill = cell
-                .value
-                .map_or(RGBColor(220, 220, 220), |v| ratio_colour(v, map.span));
-            root.draw(&Rectangle::new([(x, y), (x + cw, y + ch)], fill.filled()))
-                .map_err(|e| err(&e))?;
-            let frame = if cell.marked {
-                BLACK.stroke_width(4)
-            } else {
-                RGBColor(160, 160, 160).stroke_width(1)
-            };
-            let inset = if cell.marked { 2 } else { 0 };
-            root.draw(&Rectangle::new(
-                [(x + inset, y + inset), (x + cw - inset, y + ch - inset)],
-                frame,
-            ))
-            .map_err(|e| err(&e))?;
-            let value = cell.value.map_or("-".into(), format_value);
-            let has_note = !cell.note.is_empty();
-            let vy = y + ch / 2 - if has_note { 9 } else { 0 };
-            root.draw(&Text::new(value, (x + cw / 2, vy), centred(17.0)))
-                .map_err(|e| err(&e))?;
-            if has_note {
-                root.draw(&Text::new(
-                    cell.note.clone(),
-                    (x + cw / 2, y + ch / 2 + 11),
-                    centred(12.0),
-                ))
-                .map_err(|e| err(&e))?;
-            }
-        }
-        for (ix, t) in map.x_ticks.iter().enumerate() {
-            let x = gx0 + ix as i32 * cw + cw / 2;
-            root.draw(&Text::new(t.clone(), (x, gy1 + 14), centred(14.0)))
-                .map_err(|e| err(&e))?;
-        }
-        root.draw(&Text::new(
-            map.x_label.clone(),
-            ((gx0 + gx1) / 2, gy1 + 38),
-            centred(15.0),
-        ))
-        .map_err(|e| err(&e))?;
-        for (iy, t) in map.y_ticks.iter().enumerate() {
-            let y = gy0 + (ny - 1 - iy as i32) * ch + ch / 2;
-            root.draw(&Text::new(t.clone(), (gx0 - 26, y), centred(14.0)))
-                .map_err(|e| err(&e))?;
-        }
-        let label = font(15.0)
-            .transform(FontTransform::Rotate270)
-            .into_text_style(&root)
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        root.draw(&Text::new(
-            map.y_label.clone(),
-            (ox + 18, (gy0 + gy1) / 2),
-            label,
-        ))
-        .map_err(|e| err(&e))?;
+        draw_panel(&root, map, panel, origin)?;
     }
-    // The colour bar: ratios from 1/span to span on a log scale.
-    let (bx0, bx1, by) = (
-        width as i32 / 2 - 200,
-        width as i32 / 2 + 200,
-        height as i32 - 84,
-    );
+    draw_colour_bar(&root, map, (width as i32, height as i32))?;
+    root.present().map_err(|e| draw_err(&e))?;
+    Ok(())
+}
+
+/// One panel, its top left corner at `(ox, oy)`: title, cells, ticks and axis labels.
+fn draw_panel(
+    root: &Area<'_>,
+    map: &HeatMap,
+    panel: &Panel,
+    (ox, oy): (i32, i32),
+) -> Result<(), PlotError> {
+    let (pw, ph) = map.panel_px;
+    let (nx, ny) = (map.x_ticks.len() as i32, map.y_ticks.len() as i32);
+    // The grid's box inside the panel: room for the y ticks on the left, the x ticks and the
+    // axis label below, the panel title above.
+    let (gx0, gy0) = (ox + 96, oy + 34);
+    let (gx1, gy1) = (ox + pw as i32 - 16, oy + ph as i32 - 60);
+    let (cw, ch) = ((gx1 - gx0) / nx, (gy1 - gy0) / ny);
+    let text = |t: String, at: (i32, i32), size: f64| {
+        root.draw(&Text::new(t, at, centred(root, size)))
+            .map_err(|e| draw_err(&e))
+    };
+    text(panel.title.clone(), ((gx0 + gx1) / 2, oy + 16), 17.0)?;
+    for (i, cell) in panel.cells.iter().enumerate() {
+        let (ix, iy) = (i as i32 % nx, i as i32 / nx);
+        let x = gx0 + ix * cw;
+        let y = gy0 + (ny - 1 - iy) * ch;
+        let fill = cell
+            .value
+            .map_or(RGBColor(220, 220, 220), |v| ratio_colour(v, map.span));
+        root.draw(&Rectangle::new([(x, y), (x + cw, y + ch)], fill.filled()))
+            .map_err(|e| draw_err(&e))?;
+        let frame = if cell.marked {
+            BLACK.stroke_width(4)
+        } else {
+            RGBColor(160, 160, 160).stroke_width(1)
+        };
+        let inset = if cell.marked { 2 } else { 0 };
+        root.draw(&Rectangle::new(
+            [(x + inset, y + inset), (x + cw - inset, y + ch - inset)],
+            frame,
+        ))
+        .map_err(|e| draw_err(&e))?;
+        let value = cell.value.map_or("-".into(), format_value);
+        let has_note = !cell.note.is_empty();
+        let vy = y + ch / 2 - if has_note { 9 } else { 0 };
+        text(value, (x + cw / 2, vy), 17.0)?;
+        if has_note {
+            text(cell.note.clone(), (x + cw / 2, y + ch / 2 + 11), 12.0)?;
+        }
+    }
+    for (ix, t) in map.x_ticks.iter().enumerate() {
+        text(t.clone(), (gx0 + ix as i32 * cw + cw / 2, gy1 + 14), 14.0)?;
+    }
+    text(map.x_label.clone(), ((gx0 + gx1) / 2, gy1 + 38), 15.0)?;
+    for (iy, t) in map.y_ticks.iter().enumerate() {
+        let y = gy0 + (ny - 1 - iy as i32) * ch + ch / 2;
+        text(t.clone(), (gx0 - 26, y), 14.0)?;
+    }
+    let label = (FONT_FAMILY, 15.0)
+        .into_font()
+        .transform(FontTransform::Rotate270)
+        .into_text_style(root)
+        .pos(Pos::new(HPos::Center, VPos::Center));
+    root.draw(&Text::new(
+        map.y_label.clone(),
+        (ox + 18, (gy0 + gy1) / 2),
+        label,
+    ))
+    .map_err(|e| draw_err(&e))?;
+    Ok(())
+}
+
+/// The colour bar under the panels: ratios from 1/span to span on a log scale.
+fn draw_colour_bar(
+    root: &Area<'_>,
+    map: &HeatMap,
+    (width, height): (i32, i32),
+) -> Result<(), PlotError> {
+    let (bx0, bx1, by) = (width / 2 - 200, width / 2 + 200, height - 84);
     let steps = 80;
     for s in 0..steps {
         let t = -1.0 + 2.0 * (f64::from(s) + 0.5) / f64::from(steps);
@@ -309,7 +320,7 @@ fn draw(map: &HeatMap, path: &Path) -> Result<(), PlotError> {
             [(x, by), (x_next, by + 16)],
             ratio_colour(map.span.powf(t), map.span).filled(),
         ))
-        .map_err(|e| err(&e))?;
+        .map_err(|e| draw_err(&e))?;
     }
     for (t, x) in [
         (1.0 / map.span, bx0),
@@ -322,17 +333,16 @@ fn draw(map: &HeatMap, path: &Path) -> Result<(), PlotError> {
                 .trim_end_matches('.')
                 .to_string(),
             (x, by + 30),
-            centred(14.0),
+            centred(root, 14.0),
         ))
-        .map_err(|e| err(&e))?;
+        .map_err(|e| draw_err(&e))?;
     }
     root.draw(&Text::new(
         map.legend.clone(),
-        (width as i32 / 2, by + 54),
-        centred(14.0),
+        (width / 2, by + 54),
+        centred(root, 14.0),
     ))
-    .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
+    .map_err(|e| draw_err(&e))?;
     Ok(())
 }
 

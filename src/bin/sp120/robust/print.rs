@@ -37,6 +37,20 @@ fn fmt_crossing(c: &Crossing) -> String {
 }
 
 pub(super) fn print_tables(r: &TablesReport, table1_grid: &FrequencyGrid, plot_dir: Option<&Path>) {
+    print_model(r);
+    print_table1(r, table1_grid);
+    print_table2(r);
+    println!(
+        "\nSee README.md, \"Robustness (Section 4)\", for why the sup mu row, Table 2 and the \
+         example differ from the paper."
+    );
+    if let Some(dir) = plot_dir {
+        println!("Figures 10-11 written to {}", dir.display());
+    }
+}
+
+/// The slider model of Section 4.2 the tables are of.
+fn print_model(r: &TablesReport) {
     let p = &r.model.params;
     println!(
         "One slider of Section 4.2 (Eq. 34a): K_c = {} N/V, K_n = {} V s/m, m in [{}, {}] kg \
@@ -62,7 +76,15 @@ pub(super) fn print_tables(r: &TablesReport, table1_grid: &FrequencyGrid, plot_d
             }
         );
     }
-    let paper = |row: &GainRow, f: fn(&PaperRow) -> Option<f64>| row.paper.as_ref().and_then(f);
+}
+
+fn paper(row: &GainRow, f: fn(&PaperRow) -> Option<f64>) -> Option<f64> {
+    row.paper.as_ref().and_then(f)
+}
+
+/// Table 1: the H-infinity norm, sup mu, and the bandwidth and damping, per gain.
+fn print_table1(r: &TablesReport, table1_grid: &FrequencyGrid) {
+    let p = &r.model.params;
     println!(
         "\nTable 1, row 1: ||G1||_inf (m_H = {} kg)\n{:>8} {:>12} {:>12} {:>14} {:>12}",
         p.m_high_kg, "K_a", "whole G1", "at w", "[w1,y_r]->", "paper"
@@ -124,6 +146,11 @@ pub(super) fn print_tables(r: &TablesReport, table1_grid: &FrequencyGrid, plot_d
             g.damping_ratio
         );
     }
+}
+
+/// Table 2 (the critical m_H per gain) and the damping example.
+fn print_table2(r: &TablesReport) {
+    let p = &r.model.params;
     println!(
         "\nTable 2: critical m_H [kg] at which sup mu reaches 1 (m_L = {} kg)\n{:>8} {:>14} {:>10}",
         p.m_low_kg, "K_a", "computed", "paper"
@@ -151,13 +178,6 @@ pub(super) fn print_tables(r: &TablesReport, table1_grid: &FrequencyGrid, plot_d
             .map(|m| format!(" (paper: {m})"))
             .unwrap_or_default()
     );
-    println!(
-        "\nSee README.md, \"Robustness (Section 4)\", for why the sup mu row, Table 2 and the \
-         example differ from the paper."
-    );
-    if let Some(dir) = plot_dir {
-        println!("Figures 10-11 written to {}", dir.display());
-    }
 }
 
 pub(super) fn print_verify(r: &VerifyReport, options: &AnalysisOptions) {
