@@ -4,22 +4,12 @@
 
 use std::path::{Path, PathBuf};
 
-use super::markdown::median_trips_worst;
+use super::markdown::{median_trips_worst, ordered};
 use super::table::{FlightRow, OmctRow};
 use super::CompareError;
 use crate::cueing::perception::CHANNEL_NAMES;
 use crate::report::bars::{self, BarPanel, BarSeries};
 use crate::report::plot::{write_png_row, LinePlot, Scale, Series, Style, COLOURS};
-
-fn ordered<'a>(items: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
-    let mut out: Vec<&str> = Vec::new();
-    for i in items {
-        if !out.contains(&i) {
-            out.push(i);
-        }
-    }
-    out
-}
 
 fn plot_err(file: &str) -> impl FnOnce(crate::report::plot::PlotError) -> CompareError + '_ {
     move |source| CompareError::Plot {

@@ -41,7 +41,7 @@ fn p_value(p: f64) -> String {
 }
 
 /// The labels of `items` in order of first appearance.
-fn ordered<'a>(items: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
+pub(super) fn ordered<'a>(items: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
     let mut out: Vec<&str> = Vec::new();
     for i in items {
         if !out.contains(&i) {

@@ -19,7 +19,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::plot::{register_font, PlotError, COLOURS, FONT_FAMILY};
+use super::plot::{draw_y_label, register_font, Area, PlotError, COLOURS, FONT_FAMILY};
 
 /// One series: a value per group (`None`: no bar, the panel's note instead).
 #[derive(Debug, Clone, PartialEq)]
@@ -153,8 +153,6 @@ fn tick(v: f64) -> String {
 
 const PANEL_PX: (i32, i32) = (620, 380);
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
-
 fn draw_panel(root: &Area<'_>, panel: &BarPanel, origin: (i32, i32)) -> Result<(), PlotError> {
     let err = |e: &dyn std::fmt::Display| PlotError::Draw(e.to_string());
     let style = |size: f64, h: HPos, v: VPos| {
@@ -227,17 +225,7 @@ fn draw_panel(root: &Area<'_>, panel: &BarPanel, origin: (i32, i32)) -> Result<(
         BLACK.stroke_width(1),
     ))
     .map_err(|e| err(&e))?;
-    let label = (FONT_FAMILY, 15.0)
-        .into_font()
-        .transform(FontTransform::Rotate270)
-        .into_text_style(root)
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    root.draw(&Text::new(
-        panel.y_label.clone(),
-        (ox + 16, (gy0 + gy1) / 2),
-        label,
-    ))
-    .map_err(|e| err(&e))?;
+    draw_y_label(root, &panel.y_label, (ox + 16, (gy0 + gy1) / 2))?;
     // The legend, one entry per series, under the groups.
     let entry = (gx1 - gx0) / ns;
     for (s, series) in panel.series.iter().enumerate() {

@@ -19,9 +19,9 @@
 use std::path::Path;
 
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::text_anchor::{HPos, VPos};
 
-use super::plot::{register_font, PlotError, FONT_FAMILY};
+use super::plot::{draw_err, draw_y_label, register_font, text_style, Area, PlotError};
 
 /// One cell of a panel.
 #[derive(Debug, Clone, PartialEq)]
@@ -196,18 +196,9 @@ fn format_value(v: f64) -> String {
     }
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
-
-fn draw_err(e: &dyn std::fmt::Display) -> PlotError {
-    PlotError::Draw(e.to_string())
-}
-
 /// Text of `size` centred on its anchor.
 fn centred(root: &Area<'_>, size: f64) -> TextStyle<'static> {
-    (FONT_FAMILY, size)
-        .into_font()
-        .into_text_style(root)
-        .pos(Pos::new(HPos::Center, VPos::Center))
+    text_style(root, size, HPos::Center, VPos::Center)
 }
 
 fn draw(map: &HeatMap, path: &Path) -> Result<(), PlotError> {
@@ -290,18 +281,7 @@ fn draw_panel(
         let y = gy0 + (ny - 1 - iy as i32) * ch + ch / 2;
         text(t.clone(), (gx0 - 26, y), 14.0)?;
     }
-    let label = (FONT_FAMILY, 15.0)
-        .into_font()
-        .transform(FontTransform::Rotate270)
-        .into_text_style(root)
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    root.draw(&Text::new(
-        map.y_label.clone(),
-        (ox + 18, (gy0 + gy1) / 2),
-        label,
-    ))
-    .map_err(|e| draw_err(&e))?;
-    Ok(())
+    draw_y_label(root, &map.y_label, (ox + 18, (gy0 + gy1) / 2))
 }
 
 /// The colour bar under the panels: ratios from 1/span to span on a log scale.

@@ -32,6 +32,39 @@ static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// Family name the font is registered under.
 pub(crate) const FONT_FAMILY: &str = "sans-serif";
 
+/// A bitmap drawing area, as the report's figures draw on.
+pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// A drawing failure as the figures report it.
+pub(super) fn draw_err(e: &dyn std::fmt::Display) -> PlotError {
+    PlotError::Draw(e.to_string())
+}
+
+/// The figures' text of `size`, anchored at `(h, v)`.
+pub(super) fn text_style(
+    root: &Area<'_>,
+    size: f64,
+    h: plotters::style::text_anchor::HPos,
+    v: plotters::style::text_anchor::VPos,
+) -> TextStyle<'static> {
+    (FONT_FAMILY, size)
+        .into_font()
+        .into_text_style(root)
+        .pos(plotters::style::text_anchor::Pos::new(h, v))
+}
+
+/// A y axis's label, read bottom to top, centred at `at`.
+pub(super) fn draw_y_label(root: &Area<'_>, label: &str, at: (i32, i32)) -> Result<(), PlotError> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let style = (FONT_FAMILY, 15.0)
+        .into_font()
+        .transform(FontTransform::Rotate270)
+        .into_text_style(root)
+        .pos(Pos::new(HPos::Center, VPos::Center));
+    root.draw(&Text::new(label.to_string(), at, style))
+        .map_err(|e| draw_err(&e))
+}
+
 /// Errors of [`write_png`].
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
