@@ -1,5 +1,6 @@
-//! The backend contract: one suite that every `ServoBackend` must pass, run against each of them.
-//! Later backends (rapier, emulated EtherCAT drives) add a line to `backends()`.
+//! The backend contract: one suite that every `ServoBackend` must pass, run against each of them
+//! (`backends()`: the ideal sliders, the model and rapier plants, the emulated CiA 402 drives).
+//! A new backend adds its line there.
 
 mod common;
 

@@ -1,5 +1,6 @@
-//! Controllers: the paper's master-switching ECAM, the conventional fixed-master ECAM, and plain
-//! independent tracking, behind one [`Controller`] trait.
+//! Controllers: the paper's master-switching ECAM, the conventional fixed-master ECAM, plain
+//! independent tracking, and the governed time index (not in the paper), behind one
+//! [`Controller`] trait and listed once in [`CONTROLLER_FAMILIES`].
 //!
 //! A controller turns the measured axis states of cycle k (time kT) into the setpoints for time
 //! (k+1)T. It talks only in [`AxisState`]s and [`AxisCommand`]s, so the same code drives the
