@@ -287,30 +287,13 @@ impl Exchange for Group<Op, HasDc> {
     }
 }
 
-async fn bring_up(
-    md: &MainDevice<'static>,
-    d: &DriveDescription,
-    period_s: f64,
-    shared: &Shared,
-    ready: &std::sync::mpsc::Sender<Result<(), String>>,
-) -> Result<(), String> {
-    let mut group = md
-        .init_single_group::<MAX_SUBDEVICES, PDI_LEN>(ethercrab::std::ethercat_now)
-        .await
-        .map_err(|e| format!("INIT -> PRE-OP: {e}"))?;
-    // The bus must be what the description says, drive by drive.
-    let found: Vec<(String, u32, u32, bool)> = group
-        .iter(md)
-        .map(|s| {
-            let id = s.identity();
-            (
-                s.name().to_string(),
-                id.vendor_id,
-                id.product_id,
-                s.dc_support().any(),
-            )
-        })
-        .collect();
+/// A SubDevice as the bus reports it: name, vendor, product, whether it has distributed
+/// clocks.
+type Found = (String, u32, u32, bool);
+
+/// Whether the bus is what the description says, drive by drive: as many SubDevices, and at
+/// each slider's bus position the drive it names (a name or id of 0 or empty matches any).
+fn check_identities(found: &[Found], d: &DriveDescription) -> Result<(), String> {
     let want = AXES + d.bus.other_subdevices;
     if found.len() != want {
         let names: Vec<String> = found.iter().map(|f| f.0.clone()).collect();
@@ -340,6 +323,34 @@ async fn bring_up(
             ));
         }
     }
+    Ok(())
+}
+
+async fn bring_up(
+    md: &MainDevice<'static>,
+    d: &DriveDescription,
+    period_s: f64,
+    shared: &Shared,
+    ready: &std::sync::mpsc::Sender<Result<(), String>>,
+) -> Result<(), String> {
+    let mut group = md
+        .init_single_group::<MAX_SUBDEVICES, PDI_LEN>(ethercrab::std::ethercat_now)
+        .await
+        .map_err(|e| format!("INIT -> PRE-OP: {e}"))?;
+    // The bus must be what the description says, drive by drive.
+    let found: Vec<Found> = group
+        .iter(md)
+        .map(|s| {
+            let id = s.identity();
+            (
+                s.name().to_string(),
+                id.vendor_id,
+                id.product_id,
+                s.dc_support().any(),
+            )
+        })
+        .collect();
+    check_identities(&found, d)?;
     // PRE-OP: PDO mapping and CSP over CoE.
     for i in 0..AXES {
         let e = d.axis(i);
